@@ -1,0 +1,32 @@
+# The core library: one folder per pipeline stage (decode -> analysis -> schedule -> bake -> gltf),
+# plus the profile, the pipeline that chains them, and the command line.
+add_library(promanim_core STATIC
+  common/error.cpp
+  common/random.cpp
+  decode/decode_audio.cpp
+  analysis/contour.cpp
+  analysis/rms_envelope.cpp
+  analysis/analyse_speech.cpp
+  profile/profile.cpp
+  profile/json_reader.cpp
+  schedule/schedule.cpp
+  schedule/lipsync.cpp
+  schedule/blinks.cpp
+  bake/tracks.cpp
+  bake/bake.cpp
+  bake/reduce_keys.cpp
+  gltf/glb_container.cpp
+  gltf/read_rig.cpp
+  gltf/write_gltf.cpp
+  pipeline/run_pipeline.cpp
+)
+target_include_directories(promanim_core PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(promanim_core PRIVATE ${PROMANIM_WARNINGS})
+target_compile_definitions(promanim_core PUBLIC PROMANIM_VERSION="${PROJECT_VERSION}")
+target_link_libraries(promanim_core
+  PUBLIC glm::glm
+  PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json Eigen3::Eigen PkgConfig::SNDFILE PkgConfig::SAMPLERATE)
+
+add_executable(promanim cli/main.cpp)
+target_compile_options(promanim PRIVATE ${PROMANIM_WARNINGS})
+target_link_libraries(promanim PRIVATE promanim_core CLI11::CLI11 nlohmann_json::nlohmann_json)

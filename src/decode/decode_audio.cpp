@@ -1,0 +1,378 @@
+// Decode stage: any file libsndfile reads -> mono float samples at the analysis rate.
+//
+// Memory: the file is read in blocks of at most kBlockSamples interleaved samples, each block is
+// mixed to mono and pushed straight through a streaming libsamplerate converter, so the decoder
+// only ever holds one block plus the output (never the whole file at its original rate and
+// channel count). The duration cap is checked from the header before anything is read, and again
+// while reading for files whose header does not state a frame count.
+//
+// Converter quality: SRC_SINC_MEDIUM_QUALITY. Its stop band is 97 dB down and its pass band
+// covers 90 % of the output Nyquist band (0-7.2 kHz at 16 kHz): far beyond what the analysis needs
+// (F0 below 600 Hz, RMS level, vowel energy below 4 kHz), and it is about 4x faster than
+// SRC_SINC_BEST_QUALITY (measured on this machine: 60 s of 44.1 kHz mono -> 16 kHz in 0.33 s vs
+// 1.3 s), which matters for hour-long inputs. BEST's extra 48 dB of stop band would lie below the
+// 16-bit noise floor of any real speech recording.
+
+#include "promanim/audio.hpp"
+#include "promanim/error.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <samplerate.h>
+#include <sndfile.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <memory>
+#include <new>
+#include <string>
+#include <system_error>
+#include <vector>
+
+namespace promanim {
+namespace {
+
+constexpr int kMinSourceRateHz = 8000;
+constexpr int kMaxSourceRateHz = 192000;
+constexpr int kMinAnalysisRateHz = 8000;
+constexpr int kMaxAnalysisRateHz = 48000;
+constexpr double kMaxDurationCapS = 86400.0;
+constexpr int kConverter = SRC_SINC_MEDIUM_QUALITY;
+// Interleaved samples per read block (256 KiB of floats), whatever the channel count.
+constexpr sf_count_t kBlockSamples = 65536;
+// Mono samples per src_process call when resampling a buffer already in memory.
+constexpr long kResampleChunk = 65536;
+
+const char* const kConvertHint =
+    "convert it to WAV or FLAC, e.g. `ffmpeg -i IN -ac 1 out.wav` or `sox IN out.wav`";
+
+std::string quoted(const std::filesystem::path& path) { return "'" + path.string() + "'"; }
+
+[[noreturn]] void fail(const std::filesystem::path& path, const std::string& problem) {
+    throw Error(ErrorKind::Audio, "audio file " + quoted(path) + ": " + problem);
+}
+
+std::string format_seconds(double s) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.3f s", s);
+    return buf;
+}
+
+std::string format_name(int format_code) {
+    SF_FORMAT_INFO info{};
+    info.format = format_code;
+    if (sf_command(nullptr, SFC_GET_FORMAT_INFO, &info, sizeof info) == 0 && info.name != nullptr)
+        return info.name;
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "unknown (0x%x)", static_cast<unsigned>(format_code));
+    return buf;
+}
+
+bool starts_with_bytes(int fd, const char* magic, std::size_t n) {
+    std::string head(n, '\0');
+    const ssize_t got = ::pread(fd, head.data(), n, 0);
+    return got == static_cast<ssize_t>(n) && std::memcmp(head.data(), magic, n) == 0;
+}
+
+struct SndfileCloser {
+    void operator()(SNDFILE* f) const noexcept { sf_close(f); }
+};
+using SndfilePtr = std::unique_ptr<SNDFILE, SndfileCloser>;
+
+struct FdCloser {
+    int fd = -1;
+    ~FdCloser() {
+        if (fd >= 0) ::close(fd);
+    }
+};
+
+// Streaming mono resampler: push blocks, then finish(). Output length is exactly
+// round(total_in * to / from); the converter's own count can differ by a sample at the end, so the
+// tail is padded with zeros or trimmed.
+class StreamResampler {
+public:
+    StreamResampler(int from_hz, int to_hz, std::vector<float>& out)
+        : ratio_(static_cast<double>(to_hz) / from_hz), passthrough_(from_hz == to_hz), out_(out) {
+        if (!passthrough_) {
+            int err = 0;
+            state_ = src_new(kConverter, 1, &err);
+            if (state_ == nullptr)
+                throw Error(ErrorKind::Internal,
+                            std::string("libsamplerate could not create a converter: ") +
+                                src_strerror(err));
+        }
+    }
+    ~StreamResampler() {
+        if (state_ != nullptr) src_delete(state_);
+    }
+    StreamResampler(const StreamResampler&) = delete;
+    StreamResampler& operator=(const StreamResampler&) = delete;
+
+    void push(const float* in, long n) { process(in, n, false); }
+
+    void finish() {
+        if (!passthrough_) process(nullptr, 0, true);
+        const auto target = static_cast<std::size_t>(
+            std::llround(static_cast<double>(total_in_) * ratio_));
+        out_.resize(target, 0.0f);
+    }
+
+    std::int64_t total_in() const { return total_in_; }
+
+private:
+    void process(const float* in, long n, bool end) {
+        total_in_ += n;
+        if (passthrough_) {
+            out_.insert(out_.end(), in, in + n);
+            return;
+        }
+        SRC_DATA d{};
+        d.src_ratio = ratio_;
+        d.data_in = in;
+        d.input_frames = n;
+        d.end_of_input = end ? 1 : 0;
+        d.data_out = scratch_.data();
+        d.output_frames = static_cast<long>(scratch_.size());
+        for (;;) {
+            const int err = src_process(state_, &d);
+            if (err != 0)
+                throw Error(ErrorKind::Internal,
+                            std::string("libsamplerate failed: ") + src_strerror(err));
+            out_.insert(out_.end(), scratch_.data(), scratch_.data() + d.output_frames_gen);
+            d.data_in += d.input_frames_used;
+            d.input_frames -= d.input_frames_used;
+            // Done when all input is consumed and, at the end, the converter has flushed its tail.
+            if (d.input_frames == 0 && (!end || d.output_frames_gen == 0)) break;
+            if (d.input_frames_used == 0 && d.output_frames_gen == 0 && !end) break;
+        }
+    }
+
+    double ratio_;
+    bool passthrough_;
+    std::vector<float>& out_;
+    SRC_STATE* state_ = nullptr;
+    std::vector<float> scratch_ = std::vector<float>(16384);
+    std::int64_t total_in_ = 0;
+};
+
+void check_rates(int from_hz, int to_hz) {
+    if (from_hz <= 0 || to_hz <= 0 ||
+        src_is_valid_ratio(static_cast<double>(to_hz) / from_hz) == 0)
+        throw Error(ErrorKind::Internal, "resample: cannot convert " + std::to_string(from_hz) +
+                                             " Hz to " + std::to_string(to_hz) +
+                                             " Hz (rates must be positive, ratio within 1/256..256)");
+}
+
+}  // namespace
+
+std::vector<float> mix_to_mono(const std::vector<float>& interleaved, int channels) {
+    if (channels <= 0 || interleaved.size() % static_cast<std::size_t>(channels) != 0)
+        throw Error(ErrorKind::Internal, "mix_to_mono: " + std::to_string(interleaved.size()) +
+                                             " samples is not a whole number of " +
+                                             std::to_string(channels) + "-channel frames");
+    const auto ch = static_cast<std::size_t>(channels);
+    const std::size_t frames = interleaved.size() / ch;
+    if (ch == 1) return interleaved;
+    std::vector<float> mono(frames);
+    for (std::size_t f = 0; f < frames; ++f) {
+        double sum = 0.0;  // double: no precision loss or overflow for many loud channels
+        const float* frame = interleaved.data() + f * ch;
+        for (std::size_t c = 0; c < ch; ++c) sum += frame[c];
+        mono[f] = static_cast<float>(sum / static_cast<double>(ch));
+    }
+    return mono;
+}
+
+std::vector<float> resample(const std::vector<float>& mono, int from_hz, int to_hz) {
+    check_rates(from_hz, to_hz);
+    std::vector<float> out;
+    out.reserve(static_cast<std::size_t>(
+                    std::llround(static_cast<double>(mono.size()) * to_hz / from_hz)) +
+                1);
+    StreamResampler rs(from_hz, to_hz, out);  // one converter across chunks: no seams
+    for (std::size_t pos = 0; pos < mono.size();) {
+        const long n = static_cast<long>(
+            std::min<std::size_t>(static_cast<std::size_t>(kResampleChunk), mono.size() - pos));
+        rs.push(mono.data() + pos, n);
+        pos += static_cast<std::size_t>(n);
+    }
+    rs.finish();
+    return out;
+}
+
+Audio decode_audio(const std::filesystem::path& path, const DecodeParams& params) {
+    if (params.analysis_rate_hz < kMinAnalysisRateHz || params.analysis_rate_hz > kMaxAnalysisRateHz)
+        throw Error(ErrorKind::Internal, "decode_audio: analysis_rate_hz " +
+                                             std::to_string(params.analysis_rate_hz) +
+                                             " is outside [8000, 48000] (the caller must validate it)");
+    if (!(params.max_duration_s > 0.0 && params.max_duration_s <= kMaxDurationCapS))
+        throw Error(ErrorKind::Internal, "decode_audio: max_duration_s " +
+                                             std::to_string(params.max_duration_s) +
+                                             " is outside (0, 86400] (the caller must validate it)");
+
+    // --- The file itself: exists, is a regular non-empty file, can be opened. ---
+    std::error_code ec;
+    const auto st = std::filesystem::status(path, ec);
+    if (ec || !std::filesystem::exists(st)) {
+        if (ec && ec != std::errc::no_such_file_or_directory)
+            fail(path, "cannot be examined (" + ec.message() + "); check the path and its permissions");
+        fail(path, "does not exist; check the path (it is relative to the current directory "
+                   "unless absolute)");
+    }
+    if (std::filesystem::is_directory(st))
+        fail(path, "is a directory, not an audio file; pass the path of a file inside it");
+    if (!std::filesystem::is_regular_file(st))
+        fail(path, "is not a regular file (a device, FIFO or socket); save the audio to a file first");
+
+    FdCloser fd_guard;
+    fd_guard.fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+    if (fd_guard.fd < 0) {
+        const int e = errno;
+        fail(path, std::string("cannot be opened (") + std::strerror(e) +
+                       "); check that it is readable by this user");
+    }
+    struct stat fst {};
+    if (::fstat(fd_guard.fd, &fst) != 0 || !S_ISREG(fst.st_mode))
+        fail(path, "is not a regular file; save the audio to a file first");
+    if (fst.st_size == 0)
+        fail(path, "is empty (0 bytes); the recording or copy that produced it failed, "
+                   "export the audio again");
+
+    const bool looks_like_glb = starts_with_bytes(fd_guard.fd, "glTF", 4);
+
+    SF_INFO info{};
+    // close_desc = SF_FALSE: fd_guard owns the descriptor on every path.
+    SndfilePtr snd(sf_open_fd(fd_guard.fd, SFM_READ, &info, SF_FALSE));
+    if (!snd) {
+        const int code = sf_error(nullptr);
+        const std::string lib = std::string(" (libsndfile: \"") + sf_strerror(nullptr) + "\")";
+        std::string problem;
+        if (looks_like_glb)
+            problem = "is not audio" + lib +
+                      "; it starts with the glTF binary magic, so it looks like a GLB model: "
+                      "did you swap the audio file and the --rig argument?";
+        else if (code == SF_ERR_MALFORMED_FILE)
+            problem = "is in a format libsndfile knows but is damaged or truncated" + lib + "; " +
+                      "export the audio again, or try to repair it with `ffmpeg -i IN out.wav`";
+        else if (code == SF_ERR_UNSUPPORTED_ENCODING)
+            problem = std::string("uses a sample encoding libsndfile cannot decode") + lib + "; " +
+                      kConvertHint;
+        else
+            problem = std::string("is not audio in a format libsndfile can read") + lib + "; " +
+                      kConvertHint;
+        fail(path, problem);
+    }
+
+    // --- The header: rate, channels, length. ---
+    if (info.samplerate < kMinSourceRateHz || info.samplerate > kMaxSourceRateHz)
+        fail(path, "has a sample rate of " + std::to_string(info.samplerate) +
+                       " Hz, outside the supported 8000-192000 Hz; resample it, e.g. "
+                       "`sox IN -r 16000 out.wav`");
+    if (info.channels < 1)
+        fail(path, "declares " + std::to_string(info.channels) +
+                       " channels; the header is damaged, export the audio again");
+
+    const bool frames_known = info.frames > 0 && info.frames != SF_COUNT_MAX;
+    if (info.frames == 0)
+        fail(path, "contains no audio samples (the header is there but the data is empty or "
+                   "truncated); export the audio again");
+    const double rate = info.samplerate;
+    const auto max_frames = static_cast<sf_count_t>(std::floor(params.max_duration_s * rate));
+    const std::string limit_text = "over the limit of " + format_seconds(params.max_duration_s) +
+                                   "; split it into shorter files (e.g. `sox IN part.wav trim 0 "
+                                   "3600 : newfile : restart`) or raise the duration limit";
+    if (frames_known && info.frames > max_frames)
+        fail(path, "is " + format_seconds(static_cast<double>(info.frames) / rate) + " long, " +
+                       limit_text);
+
+    Audio audio;
+    audio.sample_rate_hz = params.analysis_rate_hz;
+    audio.source.format = format_name(info.format & SF_FORMAT_TYPEMASK);
+    audio.source.subtype = format_name(info.format & SF_FORMAT_SUBMASK);
+    audio.source.sample_rate_hz = info.samplerate;
+    audio.source.channels = info.channels;
+
+    // --- The samples: read in blocks, check, mix, resample. ---
+    // Integer PCM is normalised to [-1, 1) (libsndfile's default for float reads); float files
+    // pass through unchanged, so values beyond +-1 are kept (clipping is the caller's business).
+    const auto channels = static_cast<std::size_t>(info.channels);
+    const sf_count_t block_frames =
+        std::max<sf_count_t>(1, kBlockSamples / static_cast<sf_count_t>(channels));
+    const std::size_t block_capacity = static_cast<std::size_t>(block_frames) * channels;
+    std::vector<float> block(block_capacity);
+    if (frames_known) {
+        try {  // a hint only: a header that overstates its length must not fail the decode
+            audio.samples.reserve(static_cast<std::size_t>(
+                std::llround(static_cast<double>(info.frames) * params.analysis_rate_hz / rate) + 1));
+        } catch (const std::bad_alloc&) {
+        }
+    }
+    StreamResampler rs(info.samplerate, params.analysis_rate_hz, audio.samples);
+
+    sf_count_t frames_read = 0;
+    for (;;) {
+        const sf_count_t got = sf_readf_float(snd.get(), block.data(), block_frames);
+        if (got <= 0) break;
+        if (frames_read + got > max_frames)
+            fail(path, "is longer than " + format_seconds(params.max_duration_s) + " (" +
+                           std::to_string(frames_read + got) + " frames read so far at " +
+                           std::to_string(info.samplerate) + " Hz), " + limit_text);
+        const auto n = static_cast<std::size_t>(got) * channels;
+        for (std::size_t i = 0; i < n; ++i) {
+            if (!std::isfinite(block[i])) {
+                const auto frame = frames_read + static_cast<sf_count_t>(i / channels);
+                fail(path, std::string("sample frame ") + std::to_string(frame) + " (channel " +
+                               std::to_string(i % channels) + ", at " +
+                               format_seconds(static_cast<double>(frame) / rate) + ") is " +
+                               (std::isnan(block[i]) ? "NaN" : "infinite") +
+                               "; the file is corrupt, export it again from the source recording");
+            }
+        }
+        block.resize(n);  // shrinking and regrowing never reallocates
+        if (channels == 1) {
+            rs.push(block.data(), static_cast<long>(n));
+        } else {
+            const std::vector<float> mono = mix_to_mono(block, info.channels);
+            rs.push(mono.data(), static_cast<long>(mono.size()));
+        }
+        block.resize(block_capacity);
+        frames_read += got;
+    }
+    if (sf_error(snd.get()) != SF_ERR_NO_ERROR)
+        fail(path, std::string("could not be read after frame ") + std::to_string(frames_read) +
+                       " (libsndfile: \"" + sf_strerror(snd.get()) + "\"); the file is damaged, " +
+                       kConvertHint);
+    if (frames_read == 0)
+        fail(path, frames_known ? "contains no audio samples: libsndfile read none of the " +
+                                      std::to_string(info.frames) +
+                                      " frames its header announces (the file is truncated or "
+                                      "damaged); export the audio again"
+                                : std::string("contains no audio samples that libsndfile can read "
+                                              "(the file is empty, truncated or damaged); "
+                                              "export the audio again"));
+    audio.source.frames = frames_read;
+
+    rs.finish();
+    // A non-empty file always gives at least one sample, even when round(n * to / from) is 0
+    // (e.g. 1 frame at 192 kHz -> 16 kHz), so every later stage may assume samples is non-empty.
+    if (audio.samples.empty()) audio.samples.push_back(0.0f);
+    // Finite input can only overflow the filter when it is near FLT_MAX; say so rather than pass
+    // Inf on.
+    for (std::size_t i = 0; i < audio.samples.size(); ++i) {
+        if (!std::isfinite(audio.samples[i]))
+            fail(path, "holds sample values so large (near the float maximum) that resampling "
+                       "overflowed at " +
+                           format_seconds(static_cast<double>(i) / params.analysis_rate_hz) +
+                           "; normalise the file, e.g. `sox IN out.wav gain -n -1`");
+    }
+    return audio;
+}
+
+}  // namespace promanim

@@ -7,6 +7,17 @@ add_library(promanim_core STATIC
   analysis/contour.cpp
   analysis/rms_envelope.cpp
   analysis/analyse_speech.cpp
+  analysis/dsp.cpp
+  analysis/vowel_filter.cpp
+  analysis/intensity.cpp
+  analysis/track_pitch.cpp
+  analysis/detect_vowels.cpp
+  analysis/tag_vowels.cpp
+  analysis/voice_quality.cpp
+  analysis/tag_emotion.cpp
+  analysis/tag_prominence.cpp
+  analysis/group_vowels.cpp
+  analysis/export_tags.cpp
   profile/profile.cpp
   profile/json_reader.cpp
   schedule/schedule.cpp

@@ -1,7 +1,9 @@
 // Speech analysis stage (paper section 2.1): the vowel stress-tagging framework.
+// docs/analysis.md describes every algorithm, default and measured score.
 #pragma once
 
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "promanim/audio.hpp"
@@ -25,23 +27,124 @@ struct EnvelopeParams {
     double window_ms = 30.0;  // RMS window length; [5, 200] ms
 };
 
+// Section 2.1: the Hann band-pass that keeps first-formant (vowel) energy and removes fricatives.
+struct VowelFilterParams {
+    double low_hz = 250.0;        // lower pass edge; [50, 1000] Hz (paper: 500, band "centred around 750")
+    double high_hz = 1000.0;      // upper pass edge; [low_hz + 100, 1900] Hz (paper: 1000)
+    double smoothing_hz = 100.0;  // width of the Hann-shaped edges (Praat "Filter (pass Hann band)"); [20, 500] Hz
+};
+
+// Section 2.1: intensity contour of the filtered signal with a Gaussian window.
+struct IntensityParams {
+    double sigma_ms = 18.0;  // Gaussian sigma; [5, 100] ms. The paper's "80 ms" window is Praat's
+                             // 3.2/(40 Hz) window, whose effective sigma is ~17.8 ms (issue 3)
+    double hop_ms = 5.0;     // contour step; [1, 20] ms
+};
+
+// Section 2.1, Equation (1): onsets at positive maxima and offsets at negative minima of d/dt intensity.
+struct VowelDetectParams {
+    double min_slope_db_per_s = 30.0;  // |derivative| a candidate onset/offset must exceed; [0, 500] dB/s
+    double min_rise_db = 3.0;          // peak minus the lower of the valleys around it; [0, 30] dB
+    double min_dip_db = 0.5;           // a valley this deep between two peaks separates two vowels, else
+                                       // the peaks merge into one; [0, 20] dB (paper: 0, every extremum pair)
+    double min_duration_ms = 30.0;     // shorter events are dropped; [5, 200] ms
+    double max_duration_ms = 450.0;    // longer events are cut to this around the peak; [100, 2000] ms
+    double silence_gate_db = 30.0;     // peak must be within this of the file's reference level; [5, 80] dB
+    double reference_percentile = 0.95;  // which frame level is "the file's level"; [0.5, 1]
+    double onset_drop_db = 4.0;        // boundary refinement: onset/offset where the contour is this far
+    double offset_drop_db = 6.0;       // below the peak (inside the derivative extrema); [0, 30] dB, 0 = off
+    double min_voiced_fraction = 0.4;  // share of pitch frames in the vowel that must be voiced; [0, 1]
+};
+
+// Boersma (1993) autocorrelation pitch tracker; the same knobs as Praat's "To Pitch (ac)".
+struct PitchParams {
+    double floor_hz = 75.0;              // lowest F0; [30, 300] Hz
+    double ceiling_hz = 600.0;           // highest F0; [floor_hz * 2, 1200] Hz
+    double hop_ms = 10.0;                // frame step; [2, 50] ms
+    double periods_per_window = 3.0;     // Hann window length in periods of floor_hz; [2, 8]
+    int max_candidates = 15;             // per frame; [2, 30]
+    double silence_threshold = 0.03;     // relative to the global peak; [0, 1]
+    double voicing_threshold = 0.45;     // [0, 1]
+    double octave_cost = 0.01;           // per octave, favours high candidates; [0, 1]
+    double octave_jump_cost = 0.35;      // [0, 2]
+    double voiced_unvoiced_cost = 0.14;  // [0, 2]
+    int analysis_rate_hz = 8000;         // the signal is decimated to about this rate first; [4000, 48000] Hz
+};
+
+// Local jitter/shimmer from pulses found period by period; HNR from the autocorrelation peak.
+struct VoiceQualityParams {
+    double max_period_factor = 1.3;  // consecutive periods differing more than this are skipped (Praat); [1.05, 3]
+};
+
+// The promoter of section 2.1 (ref [22]): each feature more than k deviations above the utterance
+// centre promotes the vowel one level (0..3).
+struct ProminenceParams {
+    double pitch_k = 0.5;      // F0 max in semitones; [0, 4] deviations (paper preset: 1)
+    double intensity_k = 0.5;  // peak intensity in dB; [0, 4] deviations (paper preset: 1)
+    double duration_k = 0.5;   // vowel duration; [0, 4] deviations (paper preset: 1)
+    bool robust = true;        // median and 1.4826*MAD instead of mean and SD (outliers); paper: false
+    bool pitch_detrend = false; // measure F0 against a straight declination line fitted to the
+                               // utterance instead of its mean (measured worse here); paper: false
+};
+
+// Section 2.2, Table 1: vowels -> tone units -> locution groups.
+struct GroupParams {
+    double tone_unit_pause_ms = 250.0;  // a gap this long between vowels starts a tone unit; [50, 2000] ms
+    double f0_reset_st = 5.0;           // an F0 jump up of this many semitones starts one too; [1, 24] st, 0 = off
+    double locution_pause_ms = 600.0;   // a gap this long starts a locution group; [tone_unit_pause_ms, 5000] ms
+};
+
 // One detected vowel with its stress tags. Times are seconds from the start of the audio.
 struct Vowel {
     double onset_s = 0.0;
     double offset_s = 0.0;
     double peak_s = 0.0;                 // intensity maximum inside the vowel
     std::optional<double> f0_mean_hz;    // empty when the vowel is unvoiced
-    double intensity_db = 0.0;           // peak intensity of the filtered signal
+    std::optional<double> f0_min_hz;
+    std::optional<double> f0_max_hz;
+    std::optional<double> f0_slope_st_per_s;  // least-squares slope of F0 in semitones per second
+    double intensity_db = 0.0;           // peak intensity of the filtered signal, dBFS
+    double intensity_mean_db = 0.0;      // mean of the intensity contour over the vowel, dBFS
+    std::optional<double> jitter_local;  // mean |T(i) - T(i-1)| / mean T, fraction
+    std::optional<double> shimmer_local; // mean |A(i) - A(i-1)| / mean A, fraction
+    std::optional<double> hnr_db;        // from the autocorrelation peak r: 10 log10(r / (1 - r))
+    double activation = 0.0;             // arousal proxy in [-1, 1] (docs/analysis.md)
+    double evaluation = 0.0;             // valence proxy in [-1, 1] (docs/analysis.md)
     int prominence = 0;                  // 0..3 from the promoter (section 2.1, ref [22])
     int tone_unit = 0;                   // index into SpeechAnalysis::tone_units
     int locution_group = 0;              // index of the locution group (section 2.2, Table 1)
+    Contour f0_contour;                  // 10 ms F0 in Hz over the vowel, 0 where unvoiced
+    Contour intensity_contour;           // dBFS over the vowel
+
+    double duration_s() const { return offset_s - onset_s; }
+};
+
+struct ToneUnit {
+    double start_s = 0.0;
+    double end_s = 0.0;
+    int first_vowel = 0;
+    int vowel_count = 0;
+    int locution_group = 0;
+};
+
+struct LocutionGroup {
+    double start_s = 0.0;
+    double end_s = 0.0;
+    int first_tone_unit = 0;
+    int tone_unit_count = 0;
 };
 
 // What every later stage may read about the speech.
 struct SpeechAnalysis {
     double duration_s = 0.0;
+    int sample_rate_hz = 0;
     Contour rms_db;               // broadband RMS level, dBFS, for lip sync (section 5.4)
+    Contour intensity_db;         // Gaussian intensity of the vowel band, dBFS
+    Contour f0_hz;                // pitch track, 0 where unvoiced
     std::vector<Vowel> vowels;    // sorted by onset, non-overlapping
+    std::vector<ToneUnit> tone_units;
+    std::vector<LocutionGroup> locution_groups;
+    std::vector<std::string> warnings;  // e.g. "no vowels found"; the caller decides how to report
 };
 
 // Broadband RMS envelope in dBFS (floor -120 dB), the "audio float" the paper drives the jaw with.
@@ -49,8 +152,24 @@ Contour rms_envelope_db(const Audio& audio, const EnvelopeParams& params);
 
 struct AnalysisParams {
     EnvelopeParams envelope;
+    VowelFilterParams filter;
+    IntensityParams intensity;
+    VowelDetectParams vowels;
+    PitchParams pitch;
+    VoiceQualityParams voice;
+    ProminenceParams prominence;
+    GroupParams groups;
 };
 
+// The constants of the paper as written (profile `analysis.preset: "paper"`); the defaults above are
+// the best values measured on the development corpus.
+AnalysisParams paper_analysis_params();
+
 SpeechAnalysis analyse_speech(const Audio& audio, const AnalysisParams& params);
+
+enum class TagFormat { Json, Csv, TextGrid, Audacity };
+
+// The framework as text (schema in docs/analysis.md). Locale-independent, deterministic.
+std::string export_tags(const SpeechAnalysis& analysis, TagFormat format, const std::string& audio_name);
 
 }  // namespace promanim

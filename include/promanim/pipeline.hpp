@@ -1,0 +1,48 @@
+// The whole command as one straight list of stage calls (like Rhubarb's rhubarbLib): decode ->
+// analyse -> schedule -> bake -> reduce -> write. The CLI maps its options onto a RunRequest.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "promanim/gltf_writer.hpp"
+#include "promanim/rig.hpp"
+
+namespace promanim {
+
+struct RunRequest {
+    std::filesystem::path audio;
+    std::filesystem::path rig;
+    std::filesystem::path profile;
+    std::filesystem::path output;
+    std::optional<double> fps;             // replaces animation.fps
+    std::optional<std::uint64_t> seed;     // replaces animation.seed
+    std::optional<double> max_audio_s;     // replaces decode.max_duration_s
+    RigLimits rig_limits;
+    BufferStorage gltf_buffers = BufferStorage::Sidecar;
+};
+
+struct RunReport {
+    double audio_s = 0.0;
+    double fps = 0.0;
+    std::uint64_t seed = 0;
+    std::size_t channels = 0;
+    std::size_t keys_before = 0;
+    std::size_t keys_after = 0;
+    std::size_t blinks = 0;
+    std::size_t bytes_written = 0;
+    std::vector<std::string> warnings;
+    std::vector<std::pair<std::string, double>> stage_seconds;  // in pipeline order
+};
+
+// Throws Error with the kind of the first thing that went wrong; writes nothing on failure.
+RunReport run_pipeline(const RunRequest& request);
+
+// Refuses an output that is one of the inputs (or that a side-car would overwrite), and an output
+// folder that does not exist. Called before any work is done. Throws Error(Output).
+void check_output_path(const std::filesystem::path& output, const std::vector<std::filesystem::path>& inputs);
+
+}  // namespace promanim

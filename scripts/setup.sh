@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Installs everything promanim needs to build and test: Debian packages with apt-get and the npm tools
+# of the tests (the Khronos glTF-Validator) from the committed package-lock.json.
+# Idempotent and non-interactive; when everything is present it only checks, in about a second.
+#   scripts/setup.sh            build + test dependencies
+#   scripts/setup.sh --build    build dependencies only (enough to run promanim)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+build_packages=(build-essential cmake pkg-config libtinygltf-dev libglm-dev libsndfile1-dev libeigen3-dev
+                libcli11-dev catch2 nlohmann-json3-dev libsamplerate0-dev)
+# sox and espeak-ng make test audio, time measures benchmarks, nodejs/npm run the validator.
+test_packages=(sox libsox-fmt-all espeak-ng time nodejs npm)
+
+packages=("${build_packages[@]}")
+[[ "${1:-}" == "--build" ]] || packages+=("${test_packages[@]}")
+
+missing=()
+for p in "${packages[@]}"; do
+  # A node that came from elsewhere (nvm, NodeSource) is fine: do not fight it with Debian's.
+  if [[ "$p" == nodejs || "$p" == npm ]] && command -v "${p/nodejs/node}" >/dev/null 2>&1; then continue; fi
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if ((${#missing[@]})); then
+  echo "setup: installing ${missing[*]}"
+  sudo=""
+  [[ $(id -u) -eq 0 ]] || sudo="sudo"
+  export DEBIAN_FRONTEND=noninteractive
+  $sudo apt-get update -qq
+  $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+if [[ "${1:-}" != "--build" ]]; then
+  # npm ci only when the installed tree is missing or older than the lockfile.
+  if [[ ! -f node_modules/.package-lock.json || package-lock.json -nt node_modules/.package-lock.json ]]; then
+    echo "setup: npm ci (gltf-validator from package-lock.json)"
+    npm ci --no-audit --no-fund --loglevel=error >/dev/null
+  fi
+fi
+echo "setup: ok"

@@ -1,0 +1,59 @@
+// Internal interfaces of the analysis stage (one algorithm per .cpp). Eigen stays in the .cpp files.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "promanim/analysis.hpp"
+
+namespace promanim::analysis {
+
+// --- dsp.cpp: shared signal helpers
+// Low-pass (Hann-windowed sinc, cutoff 0.45 of the new rate) and keep every factor-th sample.
+std::vector<float> decimate(const std::vector<float>& x, int factor);
+// Linear convolution cropped to x's length and centred on h (zero phase for a symmetric h); FFT
+// overlap-add, so cost is O(n log m).
+std::vector<float> convolve_same(const std::vector<float>& x, const std::vector<float>& h);
+// Location of the vertex of the parabola through (-1, a), (0, b), (1, c), in [-1, 1].
+double parabolic_offset(double a, double b, double c);
+// Centre and spread: median and 1.4826 * MAD (robust) or mean and SD. Spread 0 when fewer than 2 values.
+struct Spread {
+    double centre = 0.0;
+    double deviation = 0.0;
+};
+Spread spread_of(std::vector<double> values, bool robust);
+
+// --- vowel_filter.cpp (section 2.1): Hann band-pass FIR for the vowel (first-formant) band.
+std::vector<float> design_hann_band(double rate, const VowelFilterParams& p);
+std::vector<float> vowel_band_filter(const std::vector<float>& x, double rate, const VowelFilterParams& p);
+
+// --- intensity.cpp (section 2.1): Gaussian-windowed mean power in dB (Praat "To Intensity", dBFS).
+Contour gaussian_intensity_db(const std::vector<float>& x, double rate, const IntensityParams& p);
+
+// --- track_pitch.cpp: Boersma (1993).
+struct PitchTrack {
+    Contour f0_hz;                // 0 where unvoiced
+    std::vector<float> strength;  // normalised autocorrelation r of the chosen candidate (0 when unvoiced)
+};
+PitchTrack track_pitch(const std::vector<float>& x, double rate, const PitchParams& p);
+
+// --- detect_vowels.cpp (section 2.1, Equation 1).
+std::vector<Vowel> detect_vowels(const Contour& intensity_db, const PitchTrack& pitch, const VowelDetectParams& p);
+
+// --- tag_vowels.cpp: duration, F0 and intensity statistics and contours per vowel.
+void tag_vowels(std::vector<Vowel>& vowels, const Contour& intensity_db, const PitchTrack& pitch);
+
+// --- voice_quality.cpp: local jitter, local shimmer, HNR.
+void measure_voice_quality(std::vector<Vowel>& vowels, const std::vector<float>& x, double rate,
+                           const PitchTrack& pitch, const VoiceQualityParams& p);
+
+// --- tag_emotion.cpp: activation and evaluation.
+void tag_emotion(std::vector<Vowel>& vowels);
+
+// --- tag_prominence.cpp: the promoter (levels 0..3).
+void tag_prominence(std::vector<Vowel>& vowels, const ProminenceParams& p);
+
+// --- group_vowels.cpp (section 2.2): tone units and locution groups.
+void group_vowels(SpeechAnalysis& analysis, const GroupParams& p);
+
+}  // namespace promanim::analysis

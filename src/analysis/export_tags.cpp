@@ -1,0 +1,160 @@
+// The stress-tagging framework as files speech people open: JSON (schema in docs/analysis.md, read by
+// ../shared/corpus-dev/score.py), CSV, a Praat TextGrid and an Audacity label track. Numbers go through
+// std::to_chars with fixed precision: independent of the locale and byte-identical across runs.
+#include <charconv>
+#include <cmath>
+#include <sstream>
+
+#include "promanim/analysis.hpp"
+
+namespace promanim {
+
+namespace {
+std::string num(double x, int precision) {
+    if (!std::isfinite(x)) return "null";
+    char buf[64];
+    auto r = std::to_chars(buf, buf + sizeof buf, x, std::chars_format::fixed, precision);
+    std::string s(buf, r.ptr);
+    if (s == "-0" || s.find_first_not_of("-0.") == std::string::npos) s = precision > 0 ? "0." + std::string(static_cast<std::size_t>(precision), '0') : "0";
+    return s;
+}
+std::string opt(const std::optional<double>& x, int precision, const char* none = "null") {
+    return x ? num(*x, precision) : std::string(none);
+}
+std::string quoted(const std::string& s) {
+    std::string o = "\"";
+    for (char c : s) {
+        if (c == '"' || c == '\\') o += '\\', o += c;
+        else if (static_cast<unsigned char>(c) < 0x20) {
+            char b[8];
+            std::snprintf(b, sizeof b, "\\u%04x", c);
+            o += b;
+        } else o += c;
+    }
+    return o + "\"";
+}
+std::string contour_json(const Contour& c, int precision, bool zero_is_null) {
+    std::string o = "{\"start\": " + num(c.start_s, 4) + ", \"step\": " + num(c.step_s, 4) + ", \"values\": [";
+    for (std::size_t i = 0; i < c.values.size(); ++i) {
+        if (i) o += ", ";
+        o += zero_is_null && c.values[i] <= 0.0f ? std::string("null") : num(c.values[i], precision);
+    }
+    return o + "]}";
+}
+
+std::string to_json(const SpeechAnalysis& a, const std::string& name) {
+    std::ostringstream o;
+    o << "{\n  \"format\": \"promanim-tags\",\n  \"version\": 1,\n  \"audio\": " << quoted(name)
+      << ",\n  \"sample_rate\": " << a.sample_rate_hz << ",\n  \"duration_s\": " << num(a.duration_s, 4)
+      << ",\n  \"vowels\": [";
+    for (std::size_t i = 0; i < a.vowels.size(); ++i) {
+        const Vowel& v = a.vowels[i];
+        o << (i ? ",\n" : "\n") << "    {\"index\": " << i << ", \"onset\": " << num(v.onset_s, 4)
+          << ", \"offset\": " << num(v.offset_s, 4) << ", \"peak\": " << num(v.peak_s, 4)
+          << ", \"duration\": " << num(v.duration_s(), 4) << ", \"f0_hz\": " << opt(v.f0_mean_hz, 2)
+          << ", \"f0_min_hz\": " << opt(v.f0_min_hz, 2) << ", \"f0_max_hz\": " << opt(v.f0_max_hz, 2)
+          << ", \"f0_slope_st_per_s\": " << opt(v.f0_slope_st_per_s, 2)
+          << ", \"intensity_db\": " << num(v.intensity_db, 2) << ", \"intensity_mean_db\": " << num(v.intensity_mean_db, 2)
+          << ", \"jitter\": " << opt(v.jitter_local, 5) << ", \"shimmer\": " << opt(v.shimmer_local, 5)
+          << ", \"hnr_db\": " << opt(v.hnr_db, 2) << ", \"activation\": " << num(v.activation, 3)
+          << ", \"evaluation\": " << num(v.evaluation, 3) << ", \"prominence\": " << v.prominence
+          << ", \"tone_unit\": " << v.tone_unit << ", \"locution_group\": " << v.locution_group
+          << ",\n     \"f0_contour\": " << contour_json(v.f0_contour, 2, true)
+          << ",\n     \"intensity_contour\": " << contour_json(v.intensity_contour, 2, false) << "}";
+    }
+    o << (a.vowels.empty() ? "]" : "\n  ]") << ",\n  \"tone_units\": [";
+    for (std::size_t i = 0; i < a.tone_units.size(); ++i) {
+        const ToneUnit& t = a.tone_units[i];
+        o << (i ? ",\n" : "\n") << "    {\"id\": " << i << ", \"start\": " << num(t.start_s, 4) << ", \"end\": " << num(t.end_s, 4)
+          << ", \"first_vowel\": " << t.first_vowel << ", \"vowel_count\": " << t.vowel_count
+          << ", \"locution_group\": " << t.locution_group << "}";
+    }
+    o << (a.tone_units.empty() ? "]" : "\n  ]") << ",\n  \"locution_groups\": [";
+    for (std::size_t i = 0; i < a.locution_groups.size(); ++i) {
+        const LocutionGroup& g = a.locution_groups[i];
+        o << (i ? ",\n" : "\n") << "    {\"id\": " << i << ", \"start\": " << num(g.start_s, 4) << ", \"end\": " << num(g.end_s, 4)
+          << ", \"first_tone_unit\": " << g.first_tone_unit << ", \"tone_unit_count\": " << g.tone_unit_count << "}";
+    }
+    o << (a.locution_groups.empty() ? "]" : "\n  ]") << ",\n  \"warnings\": [";
+    for (std::size_t i = 0; i < a.warnings.size(); ++i) o << (i ? ", " : "") << quoted(a.warnings[i]);
+    o << "]\n}\n";
+    return o.str();
+}
+
+std::string to_csv(const SpeechAnalysis& a) {
+    std::ostringstream o;
+    o << "index,onset,offset,peak,duration,f0_hz,f0_min_hz,f0_max_hz,f0_slope_st_per_s,intensity_db,"
+         "intensity_mean_db,jitter,shimmer,hnr_db,activation,evaluation,prominence,tone_unit,locution_group\n";
+    for (std::size_t i = 0; i < a.vowels.size(); ++i) {
+        const Vowel& v = a.vowels[i];
+        o << i << ',' << num(v.onset_s, 4) << ',' << num(v.offset_s, 4) << ',' << num(v.peak_s, 4) << ','
+          << num(v.duration_s(), 4) << ',' << opt(v.f0_mean_hz, 2, "") << ',' << opt(v.f0_min_hz, 2, "") << ','
+          << opt(v.f0_max_hz, 2, "") << ',' << opt(v.f0_slope_st_per_s, 2, "") << ',' << num(v.intensity_db, 2) << ','
+          << num(v.intensity_mean_db, 2) << ',' << opt(v.jitter_local, 5, "") << ',' << opt(v.shimmer_local, 5, "") << ','
+          << opt(v.hnr_db, 2, "") << ',' << num(v.activation, 3) << ',' << num(v.evaluation, 3) << ','
+          << v.prominence << ',' << v.tone_unit << ',' << v.locution_group << '\n';
+    }
+    return o.str();
+}
+
+struct Span {
+    double a, b;
+    std::string label;
+};
+
+// Intervals tiling [0, xmax]: the labelled spans with empty intervals in every gap.
+void tier(std::ostringstream& o, int index, const std::string& name, const std::vector<Span>& spans, double xmax) {
+    std::vector<Span> iv;
+    double t = 0.0;
+    for (const Span& s : spans) {
+        const double a = std::max(s.a, t), b = std::min(s.b, xmax);
+        if (b <= a) continue;
+        if (a > t) iv.push_back({t, a, ""});
+        iv.push_back({a, b, s.label});
+        t = b;
+    }
+    if (t < xmax || iv.empty()) iv.push_back({t, xmax, ""});
+    o << "    item [" << index << "]:\n        class = \"IntervalTier\"\n        name = " << quoted(name)
+      << "\n        xmin = 0\n        xmax = " << num(xmax, 4) << "\n        intervals: size = " << iv.size() << "\n";
+    for (std::size_t i = 0; i < iv.size(); ++i)
+        o << "        intervals [" << i + 1 << "]:\n            xmin = " << num(iv[i].a, 4) << "\n            xmax = "
+          << num(iv[i].b, 4) << "\n            text = " << quoted(iv[i].label) << "\n";
+}
+
+std::string to_textgrid(const SpeechAnalysis& a) {
+    double xmax = a.duration_s;
+    for (const Vowel& v : a.vowels) xmax = std::max(xmax, v.offset_s);
+    if (xmax <= 0.0) xmax = 0.0001;  // Praat needs xmax > xmin
+    std::vector<Span> vs, tu, lg;
+    for (const Vowel& v : a.vowels) vs.push_back({v.onset_s, v.offset_s, std::to_string(v.prominence)});
+    for (std::size_t i = 0; i < a.tone_units.size(); ++i) tu.push_back({a.tone_units[i].start_s, a.tone_units[i].end_s, "TU" + std::to_string(i)});
+    for (std::size_t i = 0; i < a.locution_groups.size(); ++i)
+        lg.push_back({a.locution_groups[i].start_s, a.locution_groups[i].end_s, "LG" + std::to_string(i)});
+    std::ostringstream o;
+    o << "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n\nxmin = 0\nxmax = " << num(xmax, 4)
+      << "\ntiers? <exists>\nsize = 3\nitem []:\n";
+    tier(o, 1, "vowels", vs, xmax);
+    tier(o, 2, "tone units", tu, xmax);
+    tier(o, 3, "locution groups", lg, xmax);
+    return o.str();
+}
+
+std::string to_audacity(const SpeechAnalysis& a) {
+    std::ostringstream o;
+    for (const Vowel& v : a.vowels)
+        o << num(v.onset_s, 6) << '\t' << num(v.offset_s, 6) << "\tP" << v.prominence << " TU" << v.tone_unit << '\n';
+    return o.str();
+}
+}  // namespace
+
+std::string export_tags(const SpeechAnalysis& analysis, TagFormat format, const std::string& audio_name) {
+    switch (format) {
+    case TagFormat::Json: return to_json(analysis, audio_name);
+    case TagFormat::Csv: return to_csv(analysis);
+    case TagFormat::TextGrid: return to_textgrid(analysis);
+    case TagFormat::Audacity: return to_audacity(analysis);
+    }
+    return {};
+}
+
+}  // namespace promanim

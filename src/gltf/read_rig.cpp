@@ -1,0 +1,590 @@
+// Reads an untrusted glTF/GLB/VRM rig. promanim resolves every buffer and image itself (so a URI can
+// never reach outside the rig's folder and no path is shell-expanded), then hands tinygltf a copy of
+// the JSON whose buffers point at those bytes, and builds the project's Rig view from tinygltf's model.
+// The original JSON and bytes are kept untouched for the writer.
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <set>
+
+#define GLM_ENABLE_EXPERIMENTAL
+#include <glm/gtc/type_ptr.hpp>
+#include <glm/gtx/matrix_decompose.hpp>
+#include <tiny_gltf.h>
+
+#include "gltf/glb_container.hpp"
+#include "gltf/gltf_source.hpp"
+#include "promanim/error.hpp"
+
+namespace promanim {
+
+namespace {
+
+using json = nlohmann::ordered_json;
+
+[[noreturn]] void fail(const std::filesystem::path& rig, const std::string& problem) {
+    throw Error(ErrorKind::Rig, rig.string() + ": " + problem);
+}
+
+Bytes read_file(const std::filesystem::path& path, std::uint64_t max_bytes, const std::filesystem::path& rig,
+                const std::string& what) {
+    std::error_code ec;
+    const auto status = std::filesystem::status(path, ec);
+    if (ec || !std::filesystem::exists(status)) fail(rig, what + " " + path.string() + " not found");
+    if (std::filesystem::is_directory(status)) fail(rig, what + " " + path.string() + " is a directory");
+    const std::uintmax_t size = std::filesystem::file_size(path, ec);
+    if (ec) fail(rig, "cannot read the size of " + what + " " + path.string());
+    if (size > max_bytes)
+        fail(rig, what + " " + path.string() + " is " + std::to_string(size) + " bytes, over the limit of " +
+                      std::to_string(max_bytes) + " (raise it with --max-rig-bytes)");
+    std::ifstream in(path, std::ios::binary);
+    if (!in) fail(rig, "cannot open " + what + " " + path.string());
+    Bytes bytes(static_cast<std::size_t>(size));
+    in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size));
+    if (static_cast<std::uintmax_t>(in.gcount()) != size) fail(rig, "read error in " + what + " " + path.string());
+    return bytes;
+}
+
+int base64_value(unsigned char c) {
+    if (c >= 'A' && c <= 'Z') return c - 'A';
+    if (c >= 'a' && c <= 'z') return c - 'a' + 26;
+    if (c >= '0' && c <= '9') return c - '0' + 52;
+    if (c == '+' || c == '-') return 62;  // '-' and '_': the URL-safe alphabet some exporters use
+    if (c == '/' || c == '_') return 63;
+    return -1;
+}
+
+// ---- Building the Rig view from tinygltf's model ----
+
+std::vector<std::string> target_names_from(const tinygltf::Value& extras) {
+    std::vector<std::string> names;
+    if (!extras.IsObject() || !extras.Has("targetNames")) return names;
+    const tinygltf::Value& list = extras.Get("targetNames");
+    if (!list.IsArray()) return names;
+    for (std::size_t i = 0; i < list.ArrayLen(); ++i) {
+        const tinygltf::Value& v = list.Get(static_cast<int>(i));
+        names.push_back(v.IsString() ? v.Get<std::string>() : std::string());
+    }
+    return names;
+}
+
+struct ClipDataUnavailable {
+    std::string reason;
+};
+
+class AccessorReader {
+public:
+    AccessorReader(const tinygltf::Model& model, const std::filesystem::path& rig) : model_(model), rig_(rig) {}
+
+    // Decodes an accessor of `components` per element to floats, applying glTF's normalisation rules
+    // for integer rotations and weights (spec 3.11, animation samplers).
+    std::vector<float> floats(int index, std::size_t components) const {
+        const tinygltf::Accessor& a = accessor(index);
+        if (a.sparse.isSparse) throw ClipDataUnavailable{"accessor " + std::to_string(index) + " is sparse"};
+        const int per_element = tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(a.type));
+        if (per_element <= 0 || static_cast<std::size_t>(per_element) != components)
+            fail(rig_, "accessor " + std::to_string(index) + " has " + std::to_string(per_element) +
+                           " components, expected " + std::to_string(components));
+        std::vector<float> out(a.count * components, 0.0f);
+        if (a.bufferView < 0) return out;  // all zeros by spec
+        const auto [data, stride] = element_bytes(index);
+        const int size = tinygltf::GetComponentSizeInBytes(static_cast<std::uint32_t>(a.componentType));
+        for (std::size_t e = 0; e < a.count; ++e) {
+            const std::uint8_t* p = data + e * stride;
+            for (std::size_t c = 0; c < components; ++c) out[e * components + c] = component(p + c * size, a);
+        }
+        return out;
+    }
+
+    // Bounds check of an accessor against its buffer view and buffer, for any accessor.
+    std::pair<const std::uint8_t*, std::size_t> element_bytes(int index) const {
+        const tinygltf::Accessor& a = accessor(index);
+        const std::string name = "accessor " + std::to_string(index);
+        if (a.bufferView < 0 || static_cast<std::size_t>(a.bufferView) >= model_.bufferViews.size())
+            fail(rig_, name + " refers to buffer view " + std::to_string(a.bufferView) + ", which does not exist");
+        const tinygltf::BufferView& view = model_.bufferViews[static_cast<std::size_t>(a.bufferView)];
+        if (view.extensions.count("EXT_meshopt_compression"))
+            throw ClipDataUnavailable{name + " is stored in a meshopt-compressed buffer view"};
+        if (view.buffer < 0 || static_cast<std::size_t>(view.buffer) >= model_.buffers.size())
+            fail(rig_, "buffer view " + std::to_string(a.bufferView) + " refers to a missing buffer");
+        const tinygltf::Buffer& buffer = model_.buffers[static_cast<std::size_t>(view.buffer)];
+        const int comp_size = tinygltf::GetComponentSizeInBytes(static_cast<std::uint32_t>(a.componentType));
+        const int comps = tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(a.type));
+        if (comp_size <= 0 || comps <= 0) fail(rig_, name + " has an invalid component type or type");
+        const std::size_t element = static_cast<std::size_t>(comp_size) * static_cast<std::size_t>(comps);
+        const std::size_t stride = view.byteStride > 0 ? view.byteStride : element;
+        const std::size_t needed = a.count == 0 ? 0 : a.byteOffset + (a.count - 1) * stride + element;
+        if (view.byteOffset > buffer.data.size() || view.byteLength > buffer.data.size() - view.byteOffset)
+            fail(rig_, "buffer view " + std::to_string(a.bufferView) + " points past the end of buffer " +
+                           std::to_string(view.buffer));
+        if (needed > view.byteLength)
+            fail(rig_, name + " points past its buffer view " + std::to_string(a.bufferView) + " (needs " +
+                           std::to_string(needed) + " bytes, the view has " + std::to_string(view.byteLength) + ")");
+        return {buffer.data.data() + view.byteOffset + a.byteOffset, stride};
+    }
+
+private:
+    const tinygltf::Accessor& accessor(int index) const {
+        if (index < 0 || static_cast<std::size_t>(index) >= model_.accessors.size())
+            fail(rig_, "accessor " + std::to_string(index) + " does not exist");
+        return model_.accessors[static_cast<std::size_t>(index)];
+    }
+
+    static float component(const std::uint8_t* p, const tinygltf::Accessor& a) {
+        switch (a.componentType) {
+        case TINYGLTF_COMPONENT_TYPE_FLOAT: {
+            float v;
+            std::memcpy(&v, p, 4);
+            return v;
+        }
+        case TINYGLTF_COMPONENT_TYPE_BYTE: {
+            const auto v = static_cast<std::int8_t>(*p);
+            return a.normalized ? std::max(static_cast<float>(v) / 127.0f, -1.0f) : static_cast<float>(v);
+        }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+            return a.normalized ? static_cast<float>(*p) / 255.0f : static_cast<float>(*p);
+        case TINYGLTF_COMPONENT_TYPE_SHORT: {
+            std::int16_t v;
+            std::memcpy(&v, p, 2);
+            return a.normalized ? std::max(static_cast<float>(v) / 32767.0f, -1.0f) : static_cast<float>(v);
+        }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+            std::uint16_t v;
+            std::memcpy(&v, p, 2);
+            return a.normalized ? static_cast<float>(v) / 65535.0f : static_cast<float>(v);
+        }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
+            std::uint32_t v;
+            std::memcpy(&v, p, 4);
+            return static_cast<float>(v);
+        }
+        default: return 0.0f;
+        }
+    }
+
+    const tinygltf::Model& model_;
+    const std::filesystem::path& rig_;
+};
+
+void read_nodes(const tinygltf::Model& model, Rig& rig) {
+    rig.nodes.resize(model.nodes.size());
+    for (std::size_t i = 0; i < model.nodes.size(); ++i) {
+        const tinygltf::Node& src = model.nodes[i];
+        RigNode& node = rig.nodes[i];
+        node.name = src.name;
+        node.mesh = src.mesh;
+        if (src.mesh >= static_cast<int>(model.meshes.size()))
+            fail(rig.source, "node " + std::to_string(i) + " refers to mesh " + std::to_string(src.mesh) +
+                                 ", which does not exist");
+        if (src.matrix.size() == 16) {
+            glm::dmat4 m = glm::make_mat4(src.matrix.data());
+            glm::dvec3 scale(1.0), translation(0.0), skew(0.0);
+            glm::dvec4 perspective(0.0, 0.0, 0.0, 1.0);
+            glm::dquat rotation(1.0, 0.0, 0.0, 0.0);
+            if (!glm::decompose(m, scale, rotation, translation, skew, perspective))
+                fail(rig.source, "node " + std::to_string(i) + " has a singular matrix that is not a TRS transform");
+            node.translation = glm::vec3(translation);
+            node.rotation = glm::normalize(glm::quat(rotation));
+            node.scale = glm::vec3(scale);
+        } else {
+            if (src.translation.size() == 3)
+                node.translation = glm::vec3(glm::dvec3(src.translation[0], src.translation[1], src.translation[2]));
+            if (src.rotation.size() == 4)
+                node.rotation = glm::normalize(glm::quat(glm::dquat(src.rotation[3], src.rotation[0], src.rotation[1],
+                                                                    src.rotation[2])));
+            if (src.scale.size() == 3) node.scale = glm::vec3(glm::dvec3(src.scale[0], src.scale[1], src.scale[2]));
+        }
+        for (int child : src.children) {
+            if (child < 0 || static_cast<std::size_t>(child) >= model.nodes.size())
+                fail(rig.source, "node " + std::to_string(i) + " lists child " + std::to_string(child) +
+                                     ", which does not exist");
+            if (static_cast<std::size_t>(child) == i) fail(rig.source, "node " + std::to_string(i) + " is its own child");
+            node.children.push_back(child);
+        }
+    }
+    for (std::size_t i = 0; i < rig.nodes.size(); ++i)
+        for (int child : rig.nodes[i].children) {
+            RigNode& c = rig.nodes[static_cast<std::size_t>(child)];
+            if (c.parent >= 0)
+                fail(rig.source, "node " + std::to_string(child) + " has two parents (" + std::to_string(c.parent) +
+                                     " and " + std::to_string(i) + "); glTF node hierarchies must be trees");
+            c.parent = static_cast<int>(i);
+        }
+    // With one parent per node, a cycle is a parent chain longer than the node count.
+    for (std::size_t i = 0; i < rig.nodes.size(); ++i) {
+        int at = static_cast<int>(i);
+        for (std::size_t steps = 0; at >= 0; ++steps) {
+            if (steps > rig.nodes.size())
+                fail(rig.source, "the node hierarchy has a cycle through node " + std::to_string(i));
+            at = rig.nodes[static_cast<std::size_t>(at)].parent;
+        }
+    }
+    for (const tinygltf::Skin& skin : model.skins)
+        for (int joint : skin.joints)
+            if (joint >= 0 && static_cast<std::size_t>(joint) < rig.nodes.size())
+                rig.nodes[static_cast<std::size_t>(joint)].is_joint = true;
+}
+
+void read_meshes(const tinygltf::Model& model, Rig& rig) {
+    for (std::size_t m = 0; m < model.meshes.size(); ++m) {
+        const tinygltf::Mesh& src = model.meshes[m];
+        RigMesh mesh;
+        mesh.name = src.name;
+        for (std::size_t p = 0; p < src.primitives.size(); ++p) {
+            const std::size_t count = src.primitives[p].targets.size();
+            if (p == 0) mesh.target_count = count;
+            if (count != mesh.target_count)
+                fail(rig.source, "mesh " + std::to_string(m) + " \"" + src.name + "\": primitive " + std::to_string(p) +
+                                     " has " + std::to_string(count) + " morph targets, primitive 0 has " +
+                                     std::to_string(mesh.target_count) + " (glTF requires the same number)");
+        }
+        // Names live in mesh.extras.targetNames (three.js, Blender) or, for some VRM exporters, in
+        // the primitives' extras.
+        mesh.target_names = target_names_from(src.extras);
+        if (mesh.target_names.empty() && !src.primitives.empty())
+            mesh.target_names = target_names_from(src.primitives[0].extras);
+        if (!mesh.target_names.empty() && mesh.target_names.size() != mesh.target_count) {
+            rig.warnings.push_back("mesh \"" + src.name + "\" lists " + std::to_string(mesh.target_names.size()) +
+                                   " target names for " + std::to_string(mesh.target_count) +
+                                   " morph targets; names ignored");
+            mesh.target_names.clear();
+        }
+        mesh.default_weights.assign(mesh.target_count, 0.0f);
+        for (std::size_t w = 0; w < src.weights.size() && w < mesh.target_count; ++w)
+            mesh.default_weights[w] = std::clamp(static_cast<float>(src.weights[w]), 0.0f, 1.0f);
+        rig.meshes.push_back(std::move(mesh));
+    }
+}
+
+void read_clips(const tinygltf::Model& model, Rig& rig) {
+    const AccessorReader reader(model, rig.source);
+    for (std::size_t a = 0; a < model.animations.size(); ++a) {
+        const tinygltf::Animation& src = model.animations[a];
+        RigClip clip;
+        clip.name = src.name.empty() ? "animation_" + std::to_string(a) : src.name;
+        try {
+            for (const tinygltf::AnimationChannel& ch : src.channels) {
+                if (ch.sampler < 0 || static_cast<std::size_t>(ch.sampler) >= src.samplers.size())
+                    fail(rig.source, "animation \"" + clip.name + "\" has a channel with a missing sampler");
+                if (ch.target_node < 0 || static_cast<std::size_t>(ch.target_node) >= rig.nodes.size())
+                    continue;  // targets through extensions (KHR_animation_pointer) are not ours to sample
+                const tinygltf::AnimationSampler& s = src.samplers[static_cast<std::size_t>(ch.sampler)];
+                ClipChannel out;
+                out.node = ch.target_node;
+                if (ch.target_path == "translation") {
+                    out.path = TrackPath::Translation;
+                    out.components = 3;
+                } else if (ch.target_path == "rotation") {
+                    out.path = TrackPath::Rotation;
+                    out.components = 4;
+                } else if (ch.target_path == "scale") {
+                    out.path = TrackPath::Scale;
+                    out.components = 3;
+                } else if (ch.target_path == "weights") {
+                    out.path = TrackPath::Weights;
+                    const int mesh = rig.nodes[static_cast<std::size_t>(out.node)].mesh;
+                    out.components = mesh >= 0 ? rig.meshes[static_cast<std::size_t>(mesh)].target_count : 0;
+                    if (out.components == 0) continue;
+                } else {
+                    continue;
+                }
+                out.step = s.interpolation == "STEP";
+                out.times = reader.floats(s.input, 1);
+                // Weights outputs are scalar accessors holding `targets` values per key.
+                std::vector<float> values =
+                    out.path == TrackPath::Weights ? reader.floats(s.output, 1) : reader.floats(s.output, out.components);
+                const std::size_t per_key = s.interpolation == "CUBICSPLINE" ? 3 * out.components : out.components;
+                if (values.size() != out.times.size() * per_key)
+                    fail(rig.source, "animation \"" + clip.name + "\": sampler output has " +
+                                         std::to_string(values.size()) + " values for " +
+                                         std::to_string(out.times.size()) + " keys");
+                if (s.interpolation == "CUBICSPLINE") {
+                    // Keep the key values, drop the tangents: the clip is resampled linearly.
+                    std::vector<float> keys;
+                    for (std::size_t k = 0; k < out.times.size(); ++k)
+                        keys.insert(keys.end(), values.begin() + static_cast<std::ptrdiff_t>(k * per_key + out.components),
+                                    values.begin() + static_cast<std::ptrdiff_t>(k * per_key + 2 * out.components));
+                    values = std::move(keys);
+                }
+                out.values = std::move(values);
+                if (!out.times.empty()) clip.duration_s = std::max(clip.duration_s, double(out.times.back()));
+                clip.channels.push_back(std::move(out));
+            }
+        } catch (const ClipDataUnavailable& e) {
+            clip.channels.clear();
+            clip.unavailable_reason = e.reason;
+            rig.warnings.push_back("clip \"" + clip.name + "\" cannot be sampled: " + e.reason);
+        }
+        rig.clips.push_back(std::move(clip));
+    }
+}
+
+// Structural checks tinygltf does not make, so broken files fail here with a clear message rather
+// than later in a viewer.
+void check_accessors(const tinygltf::Model& model, const std::filesystem::path& rig) {
+    const AccessorReader reader(model, rig);
+    for (std::size_t i = 0; i < model.accessors.size(); ++i) {
+        if (model.accessors[i].bufferView < 0) continue;
+        try {
+            reader.element_bytes(static_cast<int>(i));
+        } catch (const ClipDataUnavailable&) {
+            // Compressed views are decoded by viewers from the extension; their fallback is not data.
+        }
+    }
+}
+
+// tinygltf reads "files" through these callbacks: the only files it can see are the buffers we
+// resolved, by synthetic name. No real file system access, no wordexp() expansion.
+struct SyntheticFiles {
+    std::map<std::string, const Bytes*> files;
+};
+
+bool synthetic_exists(const std::string& name, void* user) {
+    return static_cast<SyntheticFiles*>(user)->files.count(name) > 0;
+}
+std::string synthetic_expand(const std::string& name, void*) { return name; }
+bool synthetic_read(std::vector<unsigned char>* out, std::string* err, const std::string& name, void* user) {
+    const auto& files = static_cast<SyntheticFiles*>(user)->files;
+    const auto it = files.find(name);
+    if (it == files.end()) {
+        if (err) *err += "no such buffer: " + name;
+        return false;
+    }
+    out->assign(it->second->begin(), it->second->end());
+    return true;
+}
+bool synthetic_write(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
+    if (err) *err += "promanim does not let tinygltf write files";
+    return false;
+}
+bool no_image_decoding(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int,
+                       void*) {
+    return true;  // images are passed through as bytes, never decoded
+}
+
+}  // namespace
+
+std::filesystem::path resolve_relative_uri(const std::filesystem::path& folder, const std::string& uri,
+                                           const std::string& what, const std::filesystem::path& rig_path) {
+    // Percent-decoding first, so "%2e%2e/" cannot smuggle a parent reference past the check.
+    std::string decoded;
+    for (std::size_t i = 0; i < uri.size(); ++i) {
+        if (uri[i] == '%' && i + 2 < uri.size() && std::isxdigit(static_cast<unsigned char>(uri[i + 1])) &&
+            std::isxdigit(static_cast<unsigned char>(uri[i + 2]))) {
+            decoded.push_back(static_cast<char>(std::stoi(uri.substr(i + 1, 2), nullptr, 16)));
+            i += 2;
+        } else {
+            decoded.push_back(uri[i]);
+        }
+    }
+    const std::size_t colon = decoded.find(':');
+    const std::size_t slash = decoded.find('/');
+    if (colon != std::string::npos && (slash == std::string::npos || colon < slash))
+        fail(rig_path, what + " URI \"" + uri + "\" has a scheme; only relative file paths and data: URIs are read");
+    const std::filesystem::path relative(decoded);
+    if (decoded.empty() || relative.is_absolute() || decoded[0] == '/' || decoded[0] == '\\')
+        fail(rig_path, what + " URI \"" + uri + "\" is an absolute path; promanim only reads files beside the rig");
+    for (const auto& part : relative)
+        if (part == "..")
+            fail(rig_path, what + " URI \"" + uri + "\" points outside the rig's folder (\"..\"); refused");
+    if (decoded.find('\0') != std::string::npos) fail(rig_path, what + " URI contains a NUL byte");
+    return folder / relative;
+}
+
+std::optional<Bytes> decode_data_uri(const std::string& uri, const std::string& what,
+                                     const std::filesystem::path& rig_path) {
+    if (uri.rfind("data:", 0) != 0) return std::nullopt;
+    const std::size_t comma = uri.find(',');
+    if (comma == std::string::npos || comma < 12 || uri.compare(comma - 7, 7, ";base64") != 0)
+        fail(rig_path, what + " data URI is not base64 (\"data:...;base64,\" expected)");
+    Bytes out;
+    out.reserve((uri.size() - comma) * 3 / 4);
+    std::uint32_t acc = 0;
+    int bits = 0;
+    std::size_t padding = 0;
+    for (std::size_t i = comma + 1; i < uri.size(); ++i) {
+        const auto c = static_cast<unsigned char>(uri[i]);
+        if (c == '=') {
+            ++padding;
+            continue;
+        }
+        const int v = base64_value(c);
+        if (v < 0 || padding > 0)
+            fail(rig_path, what + " data URI has an invalid base64 character at offset " + std::to_string(i));
+        acc = (acc << 6) | static_cast<std::uint32_t>(v);
+        bits += 6;
+        if (bits >= 8) {
+            bits -= 8;
+            out.push_back(static_cast<std::uint8_t>(acc >> bits));
+        }
+    }
+    if (padding > 2) fail(rig_path, what + " data URI has invalid base64 padding");
+    return out;
+}
+
+std::string encode_data_uri(const Bytes& bytes, const std::string& mime) {
+    static constexpr char alphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    std::string out = "data:" + mime + ";base64,";
+    out.reserve(out.size() + (bytes.size() + 2) / 3 * 4);
+    for (std::size_t i = 0; i < bytes.size(); i += 3) {
+        const std::uint32_t n = std::uint32_t(bytes[i]) << 16 | (i + 1 < bytes.size() ? std::uint32_t(bytes[i + 1]) << 8 : 0) |
+                                (i + 2 < bytes.size() ? std::uint32_t(bytes[i + 2]) : 0);
+        out.push_back(alphabet[(n >> 18) & 63]);
+        out.push_back(alphabet[(n >> 12) & 63]);
+        out.push_back(i + 1 < bytes.size() ? alphabet[(n >> 6) & 63] : '=');
+        out.push_back(i + 2 < bytes.size() ? alphabet[n & 63] : '=');
+    }
+    return out;
+}
+
+RigDocument::RigDocument(Rig rig, std::shared_ptr<const Source> source)
+    : rig_(std::move(rig)), source_(std::move(source)) {}
+
+int Rig::find_node(const std::string& name) const {
+    for (std::size_t i = 0; i < nodes.size(); ++i)
+        if (nodes[i].name == name) return static_cast<int>(i);
+    return -1;
+}
+
+int Rig::find_clip(const std::string& name) const {
+    for (std::size_t i = 0; i < clips.size(); ++i)
+        if (clips[i].name == name) return static_cast<int>(i);
+    return -1;
+}
+
+std::vector<std::pair<int, std::size_t>> Rig::morph_target_users(const std::string& target) const {
+    std::vector<std::pair<int, std::size_t>> users;
+    for (std::size_t n = 0; n < nodes.size(); ++n) {
+        if (nodes[n].mesh < 0) continue;
+        const RigMesh& mesh = meshes[static_cast<std::size_t>(nodes[n].mesh)];
+        for (std::size_t t = 0; t < mesh.target_names.size(); ++t)
+            if (mesh.target_names[t] == target) users.emplace_back(static_cast<int>(n), t);
+    }
+    return users;
+}
+
+RigDocument read_rig(const std::filesystem::path& path, const RigLimits& limits) {
+    auto source = std::make_shared<RigDocument::Source>();
+    source->path = path;
+    const std::filesystem::path folder = path.parent_path();
+    const Bytes file = read_file(path, limits.max_file_bytes, path, "rig file");
+    if (file.empty()) fail(path, "file is empty (0 bytes), not a glTF rig");
+
+    std::optional<Bytes> bin;
+    std::string json_text;
+    if (looks_like_glb(file)) {
+        GlbChunks chunks = parse_glb(file, path.string());
+        source->was_glb = true;
+        json_text = std::move(chunks.json);
+        bin = std::move(chunks.bin);
+    } else {
+        json_text.assign(file.begin(), file.end());
+    }
+    try {
+        source->json = json::parse(json_text);
+    } catch (const json::parse_error& e) {
+        fail(path, std::string(source->was_glb ? "the GLB's JSON chunk" : "the file") +
+                       " is not valid glTF JSON (" + e.what() + ")");
+    }
+    json& doc = source->json;
+    if (!doc.is_object()) fail(path, "the glTF JSON is not an object");
+    if (!doc.contains("asset") || !doc["asset"].is_object() || !doc["asset"].contains("version") ||
+        !doc["asset"]["version"].is_string())
+        fail(path, "missing asset.version: not a glTF 2.0 file");
+    if (doc["asset"]["version"].get<std::string>().rfind("2.", 0) != 0)
+        fail(path, "glTF version " + doc["asset"]["version"].get<std::string>() + " is not supported (2.x only)");
+    if (doc.contains("nodes") && doc["nodes"].is_array() && doc["nodes"].size() > limits.max_nodes)
+        fail(path, "has " + std::to_string(doc["nodes"].size()) + " nodes, over the limit of " +
+                       std::to_string(limits.max_nodes) + " (raise it with --max-nodes)");
+
+    // Resolve every buffer ourselves.
+    std::uint64_t total_bytes = file.size();
+    const json buffers = doc.value("buffers", json::array());
+    if (!buffers.is_array()) fail(path, "\"buffers\" is not an array");
+    for (std::size_t i = 0; i < buffers.size(); ++i) {
+        const json& b = buffers[i];
+        const std::string what = "buffer " + std::to_string(i);
+        if (!b.is_object() || !b.contains("byteLength") || !b["byteLength"].is_number_unsigned())
+            fail(path, what + " has no valid byteLength");
+        const auto length = b["byteLength"].get<std::uint64_t>();
+        std::optional<Bytes> data;
+        if (b.contains("uri")) {
+            if (!b["uri"].is_string()) fail(path, what + " uri is not a string");
+            const std::string uri = b["uri"].get<std::string>();
+            data = decode_data_uri(uri, what, path);
+            if (!data) data = read_file(resolve_relative_uri(folder, uri, what, path),
+                                        limits.max_file_bytes - std::min(limits.max_file_bytes, total_bytes), path, what);
+        } else if (i == 0 && bin) {
+            data = *bin;
+        } else if (b.contains("extensions") && b["extensions"].contains("EXT_meshopt_compression")) {
+            // A fallback buffer: data only exists compressed in other buffers.
+        } else {
+            fail(path, what + " has no uri and is not the GLB binary chunk: its data is missing");
+        }
+        if (data) {
+            // The BIN chunk may carry up to 3 bytes of padding beyond byteLength; less is corruption.
+            if (data->size() < length)
+                fail(path, what + " declares " + std::to_string(length) + " bytes but only " +
+                               std::to_string(data->size()) + " are present (truncated or missing data)");
+            total_bytes += data->size();
+        }
+        source->buffers.push_back(std::move(data));
+    }
+
+    // External image files are read (and checked for safety) now: a GLB output must carry them.
+    const json images = doc.value("images", json::array());
+    for (std::size_t i = 0; i < images.size(); ++i) {
+        std::optional<Bytes> bytes;
+        if (images[i].is_object() && images[i].contains("uri") && images[i]["uri"].is_string()) {
+            const std::string uri = images[i]["uri"].get<std::string>();
+            const std::string what = "image " + std::to_string(i);
+            if (!decode_data_uri(uri, what, path))
+                bytes = read_file(resolve_relative_uri(folder, uri, what, path), limits.max_file_bytes, path, what);
+        }
+        source->external_images.push_back(std::move(bytes));
+    }
+
+    // tinygltf sees a copy whose buffers have synthetic names and whose images are removed (never
+    // decoded: textures are passed through as bytes).
+    json patched = doc;
+    patched.erase("images");
+    SyntheticFiles files;
+    std::vector<Bytes> zero_fallbacks;
+    zero_fallbacks.reserve(buffers.size());
+    for (std::size_t i = 0; i < buffers.size(); ++i) {
+        const std::string name = "promanim-buffer-" + std::to_string(i) + ".bin";
+        patched["buffers"][i]["uri"] = name;
+        if (source->buffers[i]) {
+            files.files[name] = &*source->buffers[i];
+        } else {
+            zero_fallbacks.emplace_back(static_cast<std::size_t>(buffers[i]["byteLength"].get<std::uint64_t>()), 0);
+            files.files[name] = &zero_fallbacks.back();
+        }
+    }
+    tinygltf::TinyGLTF loader;
+    loader.SetFsCallbacks(tinygltf::FsCallbacks{synthetic_exists, synthetic_expand, synthetic_read, synthetic_write,
+                                                &files});
+    loader.SetImageLoader(no_image_decoding, nullptr);
+    tinygltf::Model model;
+    std::string err, warn;
+    const std::string patched_text = patched.dump();
+    if (!loader.LoadASCIIFromString(&model, &err, &warn, patched_text.c_str(),
+                                    static_cast<unsigned int>(patched_text.size()), "")) {
+        while (!err.empty() && (err.back() == '\n' || err.back() == '\r')) err.pop_back();
+        fail(path, "not a valid glTF: " + err);
+    }
+
+    Rig rig;
+    rig.source = path;
+    rig.extensions_used = model.extensionsUsed;
+    read_nodes(model, rig);
+    read_meshes(model, rig);
+    check_accessors(model, path);
+    read_clips(model, rig);
+    return RigDocument(std::move(rig), std::move(source));
+}
+
+}  // namespace promanim

@@ -1,0 +1,335 @@
+// Writes the rig back with one animation appended. The original JSON is copied, never re-serialised
+// from a parsed model, so every extension (VRM, KHR_*, EXT_meshopt_compression), extra and unknown
+// property passes through; buffers keep their bytes and indices, and new data goes after them.
+#include "promanim/gltf_writer.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <map>
+
+#include "gltf/glb_container.hpp"
+#include "gltf/gltf_source.hpp"
+#include "promanim/error.hpp"
+
+namespace promanim {
+
+namespace {
+
+using json = nlohmann::ordered_json;
+
+static_assert(sizeof(float) == 4, "glTF stores IEEE-754 binary32 floats");
+
+[[noreturn]] void fail(const std::filesystem::path& path, const std::string& problem) {
+    throw Error(ErrorKind::Output, path.string() + ": " + problem);
+}
+
+constexpr int kFloat = 5126;
+
+void append_floats(Bytes& out, const float* data, std::size_t count) {
+    // glTF is little-endian; so is every platform promanim builds on (checked in CMake).
+    const auto* p = reinterpret_cast<const std::uint8_t*>(data);
+    out.insert(out.end(), p, p + count * sizeof(float));
+}
+
+void pad_to(Bytes& out, std::size_t alignment) {
+    out.resize((out.size() + alignment - 1) / alignment * alignment, 0);
+}
+
+std::string image_mime(const json& image, const Bytes& bytes) {
+    if (image.contains("mimeType") && image["mimeType"].is_string()) return image["mimeType"].get<std::string>();
+    if (bytes.size() >= 8 && bytes[0] == 0x89 && bytes[1] == 'P' && bytes[2] == 'N' && bytes[3] == 'G')
+        return "image/png";
+    if (bytes.size() >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF) return "image/jpeg";
+    if (bytes.size() >= 12 && std::memcmp(bytes.data(), "RIFF", 4) == 0 && std::memcmp(bytes.data() + 8, "WEBP", 4) == 0)
+        return "image/webp";
+    if (bytes.size() >= 12 && std::memcmp(bytes.data() + 4, "ftypavif", 8) == 0) return "image/avif";
+    if (bytes.size() >= 12 && std::memcmp(bytes.data(), "\xABKTX 20\xBB", 8) == 0) return "image/ktx2";
+    return "application/octet-stream";
+}
+
+// The appended data: accessors, buffer views and the animation, for buffer `buffer` starting at
+// byte `base` of it.
+struct Appended {
+    Bytes bytes;
+    std::size_t channels = 0;
+};
+
+Appended append_animation(json& doc, const Tracks& tracks, const WriteOptions& options, int buffer,
+                          std::size_t base) {
+    Appended out;
+    if (!doc.contains("accessors")) doc["accessors"] = json::array();
+    if (!doc.contains("bufferViews")) doc["bufferViews"] = json::array();
+    json& accessors = doc["accessors"];
+    json& views = doc["bufferViews"];
+
+    auto add_view_and_accessor = [&](const std::vector<float>& data, std::size_t count, const char* type,
+                                     const json* min, const json* max) {
+        pad_to(out.bytes, 4);
+        const std::size_t offset = out.bytes.size();
+        append_floats(out.bytes, data.data(), data.size());
+        // Animation data has no bufferView target and no byteStride (glTF 3.6.2.4, validator rules).
+        views.push_back(json{{"buffer", buffer},
+                             {"byteOffset", base + offset},
+                             {"byteLength", data.size() * sizeof(float)}});
+        json accessor{{"bufferView", views.size() - 1}, {"componentType", kFloat}, {"count", count}, {"type", type}};
+        if (min) accessor["min"] = *min;
+        if (max) accessor["max"] = *max;
+        accessors.push_back(std::move(accessor));
+        return static_cast<int>(accessors.size() - 1);
+    };
+
+    // Tracks with the same key frames share one input accessor.
+    std::map<std::vector<std::int32_t>, int> inputs;
+    json samplers = json::array();
+    json channels = json::array();
+    for (const Track& track : tracks.tracks) {
+        auto [it, inserted] = inputs.try_emplace(track.frames, -1);
+        if (inserted) {
+            std::vector<float> times(track.frames.size());
+            // Frame index to seconds in double, rounded once to float: no accumulated drift.
+            for (std::size_t i = 0; i < times.size(); ++i)
+                times[i] = static_cast<float>(static_cast<double>(track.frames[i]) / tracks.fps);
+            const json min = json::array({static_cast<double>(times.front())});
+            const json max = json::array({static_cast<double>(times.back())});
+            it->second = add_view_and_accessor(times, times.size(), "SCALAR", &min, &max);
+        }
+        const bool weights = track.path == TrackPath::Weights;
+        const char* type = weights ? "SCALAR" : track.components == 4 ? "VEC4" : "VEC3";
+        const std::size_t count = weights ? track.values.size() : track.frames.size();
+        const int output = add_view_and_accessor(track.values, count, type, nullptr, nullptr);
+        samplers.push_back(json{{"input", it->second}, {"interpolation", "LINEAR"}, {"output", output}});
+        channels.push_back(json{{"sampler", samplers.size() - 1},
+                                {"target", json{{"node", track.node}, {"path", to_string(track.path)}}}});
+    }
+    out.channels = channels.size();
+    if (channels.empty()) return out;
+    if (!doc.contains("animations")) doc["animations"] = json::array();
+    doc["animations"].push_back(
+        json{{"name", options.animation_name}, {"channels", std::move(channels)}, {"samplers", std::move(samplers)}});
+    return out;
+}
+
+// A GLB carries one binary chunk, and data URIs inside a GLB are discouraged (validator warning
+// DATA_URI_GLB). When the input's data is spread over several buffers, data URIs or external files,
+// it is all moved into buffer 0 (the BIN chunk): each buffer keeps its bytes, 16-byte aligned, and
+// buffer views are rebased onto it. Buffers without data (meshopt fallbacks) stay separate. External
+// image files are moved into the BIN chunk as buffer views with their bytes unchanged.
+void merge_into_bin_chunk(json& doc, std::vector<std::optional<Bytes>>& buffers,
+                          const std::vector<std::optional<Bytes>>& external_images) {
+    std::size_t with_data = 0;
+    for (const auto& b : buffers) with_data += b.has_value();
+    bool external = false;
+    for (const auto& i : external_images) external |= i.has_value();
+    const bool already_single = with_data == 0 || (with_data == 1 && buffers[0].has_value());
+    if (already_single && !external) return;
+
+    Bytes bin;
+    std::vector<std::size_t> offset(buffers.size(), 0);
+    std::vector<int> new_index(buffers.size(), -1);
+    json new_buffers = json::array({json::object()});
+    std::vector<std::optional<Bytes>> kept{Bytes{}};
+    for (std::size_t i = 0; i < buffers.size(); ++i) {
+        if (buffers[i]) {
+            pad_to(bin, 16);
+            offset[i] = bin.size();
+            bin.insert(bin.end(), buffers[i]->begin(), buffers[i]->end());
+            new_index[i] = 0;
+        } else {
+            new_index[i] = static_cast<int>(new_buffers.size());
+            new_buffers.push_back(doc["buffers"][i]);
+            kept.emplace_back(std::nullopt);
+        }
+    }
+    auto rebase = [&](json& ref) {
+        const auto old = ref["buffer"].get<std::size_t>();
+        ref["buffer"] = new_index[old];
+        if (buffers[old]) ref["byteOffset"] = ref.value("byteOffset", std::size_t{0}) + offset[old];
+    };
+    if (doc.contains("bufferViews")) {
+        for (json& view : doc["bufferViews"]) {
+            rebase(view);
+            // EXT_meshopt_compression keeps the compressed bytes' location in the view's extension.
+            if (view.contains("extensions") && view["extensions"].contains("EXT_meshopt_compression"))
+                rebase(view["extensions"]["EXT_meshopt_compression"]);
+        }
+    }
+    for (std::size_t i = 0; i < external_images.size(); ++i) {
+        if (!external_images[i]) continue;
+        pad_to(bin, 16);
+        if (!doc.contains("bufferViews")) doc["bufferViews"] = json::array();
+        doc["bufferViews"].push_back(json{{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", external_images[i]->size()}});
+        json& image = doc["images"][i];
+        image["mimeType"] = image_mime(image, *external_images[i]);
+        image.erase("uri");
+        image["bufferView"] = doc["bufferViews"].size() - 1;
+        bin.insert(bin.end(), external_images[i]->begin(), external_images[i]->end());
+    }
+    new_buffers[0]["byteLength"] = bin.size();
+    kept[0] = std::move(bin);
+    doc["buffers"] = std::move(new_buffers);
+    buffers = std::move(kept);
+}
+
+std::string lower_extension(const std::filesystem::path& p) {
+    std::string ext = p.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    return ext;
+}
+
+struct PendingFile {
+    std::filesystem::path final_path;
+    std::filesystem::path temp_path;
+};
+
+PendingFile write_temp(const std::filesystem::path& path, const std::uint8_t* data, std::size_t size) {
+    std::filesystem::path folder = path.parent_path();
+    if (folder.empty()) folder = ".";
+    std::error_code ec;
+    if (!std::filesystem::is_directory(folder, ec))
+        fail(path, "output folder " + folder.string() + " does not exist");
+    std::string pattern = (folder / ("." + path.filename().string() + ".promanim-XXXXXX")).string();
+    std::vector<char> name(pattern.begin(), pattern.end());
+    name.push_back('\0');
+    const int fd = ::mkstemp(name.data());
+    if (fd < 0) fail(path, std::string("cannot create a file in ") + folder.string() + ": " + std::strerror(errno));
+    const std::filesystem::path temp(name.data());
+    auto abandon = [&](const std::string& problem) {
+        const int saved = errno;
+        ::close(fd);
+        std::filesystem::remove(temp, ec);
+        fail(path, problem + ": " + std::strerror(saved) + (saved == ENOSPC ? " (disk full)" : ""));
+    };
+    std::size_t done = 0;
+    while (done < size) {
+        const ssize_t n = ::write(fd, data + done, std::min<std::size_t>(size - done, 1 << 20));
+        if (n < 0) {
+            if (errno == EINTR) continue;
+            abandon("write failed");
+        }
+        done += static_cast<std::size_t>(n);
+    }
+    if (::fsync(fd) != 0) abandon("flushing to disk failed");
+    // mkstemp creates 0600; outputs get the usual 0644 less the umask.
+    const mode_t mask = ::umask(0);
+    ::umask(mask);
+    ::fchmod(fd, 0666 & ~mask);
+    if (::close(fd) != 0) {
+        std::filesystem::remove(temp, ec);
+        fail(path, std::string("closing failed: ") + std::strerror(errno));
+    }
+    return {path, temp};
+}
+
+// Renames every temporary file into place, or removes them all if any step before failed.
+class Commit {
+public:
+    void add(PendingFile f) { files_.push_back(std::move(f)); }
+    void publish() {
+        for (const PendingFile& f : files_) {
+            if (std::rename(f.temp_path.c_str(), f.final_path.c_str()) != 0)
+                fail(f.final_path, std::string("cannot rename the finished file into place: ") + std::strerror(errno));
+        }
+        files_.clear();
+    }
+    ~Commit() {
+        std::error_code ec;
+        for (const PendingFile& f : files_) std::filesystem::remove(f.temp_path, ec);
+    }
+
+private:
+    std::vector<PendingFile> files_;
+};
+
+}  // namespace
+
+void write_file_atomically(const std::filesystem::path& path, const std::string& bytes) {
+    Commit commit;
+    commit.add(write_temp(path, reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()));
+    commit.publish();
+}
+
+WriteStats write_animated_gltf(const RigDocument& rig, const Tracks& tracks, const WriteOptions& options,
+                               const std::filesystem::path& output) {
+    const RigDocument::Source& src = rig.source();
+    const std::string ext = lower_extension(output);
+    const bool glb = ext == ".glb" || ext == ".vrm";
+    if (!glb && ext != ".gltf") fail(output, "unknown output format \"" + ext + "\"; use .glb, .gltf or .vrm");
+
+    json doc = src.json;
+    if (!options.keep_rig_animations) doc.erase("animations");
+    if (!doc.contains("buffers")) doc["buffers"] = json::array();
+    std::vector<std::optional<Bytes>> buffers = src.buffers;
+    if (glb) merge_into_bin_chunk(doc, buffers, src.external_images);
+
+    // New data goes at the end of buffer 0 when it holds data (in a GLB it must be the BIN chunk),
+    // otherwise into a new buffer: existing byte offsets never move.
+    int target = 0;
+    if (buffers.empty() || !buffers[0]) {
+        target = static_cast<int>(buffers.size());
+        buffers.emplace_back(Bytes{});
+        doc["buffers"].push_back(json{{"byteLength", 0}});
+    }
+    const std::size_t target_index = static_cast<std::size_t>(target);
+    // Start after the declared length (a BIN chunk may carry padding), 16-byte aligned.
+    std::size_t base = doc["buffers"][target_index]["byteLength"].get<std::size_t>();
+    base = (base + 15) / 16 * 16;
+    // append_animation adds top-level keys, which may move doc's members: no references across it.
+    Appended added = append_animation(doc, tracks, options, target, base);
+    if (!added.bytes.empty()) {
+        Bytes& target_bytes = *buffers[target_index];
+        target_bytes.resize(base, 0);
+        target_bytes.insert(target_bytes.end(), added.bytes.begin(), added.bytes.end());
+        doc["buffers"][target_index]["byteLength"] = target_bytes.size();
+    }
+    const bool target_changed = !added.bytes.empty();
+
+    Commit commit;
+    const std::string stem = output.stem().string();
+    for (std::size_t i = 0; i < buffers.size(); ++i) {
+        if (!buffers[i]) continue;  // a fallback buffer stays without data
+        json& b = doc["buffers"][i];
+        const bool unchanged_data_uri = !(i == target_index && target_changed) && b.contains("uri") &&
+                                        b["uri"].get<std::string>().rfind("data:", 0) == 0;
+        if (glb && i == 0) {
+            b.erase("uri");  // carried by the BIN chunk
+        } else if (unchanged_data_uri) {
+            // already self-contained
+        } else if (glb || options.gltf_buffers == BufferStorage::Embedded) {
+            b["uri"] = encode_data_uri(*buffers[i], "application/octet-stream");
+        } else {
+            const std::string name = stem + (i == 0 ? "" : "_" + std::to_string(i)) + ".bin";
+            b["uri"] = name;
+            commit.add(write_temp(output.parent_path() / name, buffers[i]->data(), buffers[i]->size()));
+        }
+    }
+    // In a .gltf, external image files become data URIs with their bytes unchanged, so the output does
+    // not depend on files beside the input (a GLB carries them in its BIN chunk, see above).
+    for (std::size_t i = 0; i < src.external_images.size() && !glb; ++i) {
+        if (!src.external_images[i]) continue;
+        json& image = doc["images"][i];
+        const std::string mime = image_mime(image, *src.external_images[i]);
+        image["uri"] = encode_data_uri(*src.external_images[i], mime);
+    }
+
+    WriteStats stats;
+    stats.channels = added.channels;
+    if (glb) {
+        const bool has_bin = !buffers.empty() && buffers[0].has_value();
+        const Bytes file = make_glb(doc.dump(), has_bin ? &*buffers[0] : nullptr);
+        commit.add(write_temp(output, file.data(), file.size()));
+        stats.bytes_written = file.size();
+    } else {
+        const std::string text = doc.dump(2) + "\n";
+        commit.add(write_temp(output, reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
+        stats.bytes_written = text.size();
+    }
+    commit.publish();
+    return stats;
+}
+
+}  // namespace promanim

@@ -1,0 +1,29 @@
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+# One test file per stage, one runner for them all. Tests find the project's files through
+# PROMANIM_SOURCE_DIR and the executable through PROMANIM_EXE; ../shared (third-party rigs, corpus)
+# is optional and tests that need it skip when it is absent.
+add_executable(promanim_tests
+  test_main.cpp
+  test_support.cpp
+  test_decode.cpp
+  test_analysis.cpp
+  test_profile.cpp
+  test_schedule.cpp
+  test_bake.cpp
+  test_gltf.cpp
+  test_cli.cpp
+)
+target_include_directories(promanim_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(promanim_tests PRIVATE ${PROMANIM_WARNINGS})
+target_compile_definitions(promanim_tests PRIVATE
+  PROMANIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  PROMANIM_EXE="$<TARGET_FILE:promanim>"
+  PROMANIM_MAKE_RIG_EXE="$<TARGET_FILE:promanim-make-rig>")
+target_link_libraries(promanim_tests PRIVATE promanim_core Catch2::Catch2 nlohmann_json::nlohmann_json)
+add_dependencies(promanim_tests promanim promanim-make-rig)
+
+catch_discover_tests(promanim_tests
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+  PROPERTIES TIMEOUT 300)

@@ -1,0 +1,149 @@
+// Baker: frames cover the audio, channels follow the controllers, and key reduction keeps every peak
+// within tolerance.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <numbers>
+
+#include <glm/gtc/quaternion.hpp>
+
+#include "promanim/bake.hpp"
+#include "promanim/profile.hpp"
+#include "test_support.hpp"
+
+using namespace promanim;
+
+namespace {
+
+Track scalar_weights(const std::vector<float>& values) {
+    Track t;
+    t.node = 0;
+    t.path = TrackPath::Weights;
+    t.components = 1;
+    for (std::size_t i = 0; i < values.size(); ++i) t.frames.push_back(static_cast<std::int32_t>(i));
+    t.values = values;
+    return t;
+}
+
+float interpolate(const Track& t, std::int32_t frame, std::size_t c) {
+    for (std::size_t k = 0; k + 1 < t.frames.size(); ++k) {
+        if (frame >= t.frames[k] && frame <= t.frames[k + 1]) {
+            const float u = float(frame - t.frames[k]) / float(t.frames[k + 1] - t.frames[k]);
+            return t.values[k * t.components + c] + u * (t.values[(k + 1) * t.components + c] - t.values[k * t.components + c]);
+        }
+    }
+    return t.values.back();
+}
+
+}  // namespace
+
+TEST_CASE("key reduction keeps every local extremum and stays within tolerance", "[bake]") {
+    std::vector<float> v;
+    for (int f = 0; f <= 300; ++f) {
+        const double t = f / 30.0;
+        v.push_back(static_cast<float>(0.5 + 0.4 * std::sin(2 * std::numbers::pi * 0.7 * t) * std::sin(2 * std::numbers::pi * 0.13 * t)));
+    }
+    Tracks tracks;
+    tracks.last_frame = 300;
+    tracks.tracks.push_back(scalar_weights(v));
+    const Track dense = tracks.tracks[0];
+    BakeParams p;
+    p.weight_tolerance = 0.01;
+    const ReduceStats stats = reduce_keys(tracks, p);
+    const Track& reduced = tracks.tracks[0];
+    CHECK(stats.keys_before == 301);
+    CHECK(stats.keys_after < 100);
+    CHECK(validate(tracks).empty());
+    for (std::int32_t f = 1; f < 300; ++f) {
+        const float a = dense.values[f - 1], b = dense.values[f], c = dense.values[f + 1];
+        if ((b > a && b > c) || (b < a && b < c)) {
+            INFO("extremum at frame " << f);
+            CHECK(std::find(reduced.frames.begin(), reduced.frames.end(), f) != reduced.frames.end());
+        }
+        CHECK(std::abs(interpolate(reduced, f, 0) - b) <= 0.01f + 1e-6f);
+    }
+}
+
+TEST_CASE("plateaus keep both ends so a closed jaw stays closed", "[bake]") {
+    std::vector<float> v(100, 0.0f);
+    for (int f = 40; f < 60; ++f) v[static_cast<std::size_t>(f)] = 0.05f * static_cast<float>(f - 40);
+    Tracks tracks;
+    tracks.last_frame = 99;
+    tracks.tracks.push_back(scalar_weights(v));
+    reduce_keys(tracks, BakeParams{});
+    for (std::int32_t f = 0; f <= 40; ++f) CHECK(interpolate(tracks.tracks[0], f, 0) == 0.0f);
+}
+
+TEST_CASE("rotation reduction measures the slerp angle", "[bake]") {
+    Track t;
+    t.node = 0;
+    t.path = TrackPath::Rotation;
+    t.components = 4;
+    for (int f = 0; f <= 60; ++f) {
+        // A constant-speed turn is exactly reproduced by slerp between its ends.
+        const glm::quat q = glm::angleAxis(glm::radians(float(f)), glm::vec3(0, 1, 0));
+        t.frames.push_back(f);
+        t.values.insert(t.values.end(), {q.x, q.y, q.z, q.w});
+    }
+    Tracks tracks;
+    tracks.last_frame = 60;
+    tracks.tracks.push_back(t);
+    reduce_keys(tracks, BakeParams{});
+    CHECK(tracks.tracks[0].frames == std::vector<std::int32_t>{0, 60});
+}
+
+TEST_CASE("baking covers the whole audio and maps controllers onto their bounds", "[bake]") {
+    const RigDocument doc = read_rig(test::bundled_rig(), RigLimits{});
+    Profile profile = parse_profile(R"({"controllers": {
+        "jaw": {"morph": "jawOpen", "min": 0.1, "max": 0.6},
+        "blink_left": {"node": "Head", "channel": "rotation", "axis": [1, 0, 0], "min": 0, "max": 90}}})",
+                                    "p.json");
+    Schedule s;
+    s.duration_s = 2.01;
+    s.jaw_open.step_s = 0.01;
+    s.jaw_open.values.assign(202, 1.0f);
+    s.blinks = {{1.0, 0.15, 0.35}};
+    Tracks tracks = bake(s, doc.rig(), profile, 30.0);
+    CHECK(tracks.last_frame == 61);  // ceil(2.01 * 30): the last frame is at or after the end
+    CHECK(validate(tracks).empty());
+    REQUIRE(tracks.tracks.size() == 2);
+
+    const auto users = doc.rig().morph_target_users("jawOpen");
+    REQUIRE(users.size() == 1);
+    const Track* weights = nullptr;
+    const Track* rotation = nullptr;
+    for (const Track& t : tracks.tracks) (t.path == TrackPath::Weights ? weights : rotation) = &t;
+    REQUIRE(weights);
+    REQUIRE(rotation);
+    CHECK(weights->node == users[0].first);
+    CHECK(weights->values[users[0].second] == Approx(0.6f));  // jaw value 1 maps to max
+    // At the blink's apex (1.15 s, frame 34.5) the head is turned by nearly 90 degrees.
+    const Rig& rig = doc.rig();
+    const glm::quat rest = rig.nodes[static_cast<std::size_t>(rig.find_node("Head"))].rotation;
+    const float* q = &rotation->values[4 * 34];
+    const float angle = glm::degrees(glm::angle(glm::inverse(rest) * glm::quat(q[3], q[0], q[1], q[2])));
+    CHECK(angle > 80.0f);
+    const float* q0 = &rotation->values[0];
+    CHECK(glm::angle(glm::inverse(rest) * glm::quat(q0[3], q0[0], q0[1], q0[2])) == Approx(0.0f).margin(1e-3));
+}
+
+TEST_CASE("the tracks' invariant check catches what glTF forbids", "[bake]") {
+    Tracks tracks;
+    tracks.last_frame = 2;
+    Track t;
+    t.node = 0;
+    t.path = TrackPath::Rotation;
+    t.components = 4;
+    t.frames = {0, 2, 2};
+    t.values = {0, 0, 0, 1, 0, 0, 0, -1, 0, 0, 0, 2};
+    tracks.tracks.push_back(t);
+    tracks.tracks.push_back(scalar_weights({0.0f, 1.5f, 0.0f}));
+    const auto problems = validate(tracks);
+    auto mentions = [&](const std::string& what) {
+        return std::any_of(problems.begin(), problems.end(), [&](const std::string& p) { return p.find(what) != std::string::npos; });
+    };
+    CHECK(mentions("not strictly increasing"));
+    CHECK(mentions("flips quaternion sign"));
+    CHECK(mentions("quaternion length"));
+    CHECK(mentions("outside [0, 1]"));
+}

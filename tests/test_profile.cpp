@@ -1,0 +1,120 @@
+// Profile parsing: strict, with JSON paths in every message, and the reference profile generated from
+// the same key table the parser uses.
+#include <catch2/catch.hpp>
+
+#include "promanim/error.hpp"
+#include "promanim/profile.hpp"
+#include "promanim/rig.hpp"
+#include "test_support.hpp"
+
+using namespace promanim;
+
+namespace {
+
+void expect_profile_error(const std::string& json_text, const std::vector<std::string>& phrases) {
+    try {
+        parse_profile(json_text, "p.json");
+        FAIL("accepted: " << json_text);
+    } catch (const Error& e) {
+        INFO(e.what());
+        CHECK(e.kind() == ErrorKind::Profile);
+        CHECK_THAT(e.what(), Catch::StartsWith("p.json"));
+        for (const std::string& p : phrases) CHECK_THAT(e.what(), Catch::Contains(p));
+    }
+}
+
+}  // namespace
+
+TEST_CASE("an empty profile gives the documented defaults", "[profile]") {
+    const Profile p = parse_profile("{}", "p.json");
+    CHECK(p.animation.fps == 30.0);
+    CHECK(p.animation.name == "promanim");
+    CHECK(p.blinks.rate_per_min == 21.5);
+    CHECK(p.blinks.duration_s == 0.5);
+    CHECK(p.blinks.interval == BlinkInterval::IType);
+    CHECK(p.decode.analysis_rate_hz == 16000);
+    CHECK_FALSE(p.controllers.jaw.driven());
+}
+
+TEST_CASE("profile values and controllers are read", "[profile]") {
+    const Profile p = parse_profile(R"({
+        "$comment": "comments are allowed anywhere",
+        "animation": {"fps": 24, "seed": 7, "$fps": "film"},
+        "controllers": {
+            "jaw": {"node": "Jaw", "channel": "rotation", "axis": [2, 0, 0], "min": 0, "max": 20},
+            "blink_left": {"morph": "eyeBlinkLeft"},
+            "blink_right": null
+        },
+        "blinks": {"interval": "jtype"}
+    })",
+                                    "p.json");
+    CHECK(p.animation.fps == 24.0);
+    CHECK(p.animation.seed == 7);
+    CHECK(p.controllers.jaw.kind == Controller::Kind::NodeRotation);
+    CHECK(p.controllers.jaw.axis.x == Approx(1.0f));  // normalised
+    CHECK(p.controllers.jaw.max == 20.0);
+    CHECK(p.controllers.jaw.json_path == "controllers.jaw");
+    CHECK(p.controllers.blink_left.kind == Controller::Kind::Morph);
+    CHECK(p.controllers.blink_left.max == 1.0);
+    CHECK_FALSE(p.controllers.blink_right.driven());
+    CHECK(p.blinks.interval == BlinkInterval::JType);
+}
+
+TEST_CASE("bad profiles are refused with the JSON path of the problem", "[profile]") {
+    expect_profile_error(R"({"animation": {"fsp": 30}})", {"animation.fsp", "unknown key", "did you mean \"fps\""});
+    expect_profile_error(R"({"blinkz": {}})", {"blinkz", "unknown key", "did you mean \"blinks\""});
+    expect_profile_error(R"({"animation": {"fps": "30"}})", {"animation.fps", "expected a number, got a string"});
+    expect_profile_error(R"({"animation": {"fps": 1000}})", {"animation.fps", "out of range [1, 240]"});
+    expect_profile_error(R"({"decode": {"analysis_rate_hz": 16000.5}})", {"decode.analysis_rate_hz", "whole number"});
+    expect_profile_error(R"({"blinks": {"interval": "sometimes"}})", {"blinks.interval", "\"itype\""});
+    expect_profile_error(R"({"blinks": []})", {"blinks", "expected an object, got an array"});
+    expect_profile_error(R"({"controllers": {"jaw": {"morph": "jawOpen", "nod": "Jaw"}}})",
+                         {"controllers.jaw.nod", "unknown key"});
+    expect_profile_error(R"({"controllers": {"jaw": {"min": 0}}})", {"controllers.jaw", "exactly one of"});
+    expect_profile_error(R"({"controllers": {"jaw": {"node": "Jaw", "axis": [0, 0]}}})",
+                         {"controllers.jaw.axis", "3 numbers"});
+    expect_profile_error(R"({"controllers": {"jaw": {"node": "Jaw", "axis": [0, 0, 0]}}})",
+                         {"controllers.jaw.axis", "must not be zero"});
+    expect_profile_error(R"({"controllers": {"jaw": {"morph": "jawOpen", "max": 2}}})",
+                         {"controllers.jaw.max", "out of range"});
+    expect_profile_error(R"({"version": 2})", {"version", "out of range"});
+    expect_profile_error("{\"animation\": {\n  \"fps\": 30,\n}", {"p.json:3:1", "not valid JSON"});
+    expect_profile_error("[1, 2]", {"(top level)", "expected an object"});
+}
+
+TEST_CASE("a profile naming what the rig lacks is refused naming it", "[profile]") {
+    const Rig rig = read_rig(test::bundled_rig(), RigLimits{}).rig();
+    Profile ok = parse_profile(R"({"controllers": {"jaw": {"morph": "jawOpen"}}})", "p.json");
+    CHECK_NOTHROW(check_profile_against_rig(ok, rig));
+    Profile bad = parse_profile(R"({"controllers": {"jaw": {"morph": "jawOpn"},
+                                                    "blink_left": {"node": "EyeLid_L"}}})",
+                                "p.json");
+    try {
+        check_profile_against_rig(bad, rig);
+        FAIL("accepted");
+    } catch (const Error& e) {
+        CHECK(e.kind() == ErrorKind::Profile);
+        CHECK_THAT(e.what(), Catch::Contains("controllers.jaw.morph"));
+        CHECK_THAT(e.what(), Catch::Contains("did you mean \"jawOpen\""));
+        CHECK_THAT(e.what(), Catch::Contains("controllers.blink_left.node"));
+        CHECK_THAT(e.what(), Catch::Contains("EyeLid_L"));
+    }
+}
+
+TEST_CASE("the committed reference profile and docs match the key table", "[profile]") {
+    const std::string reference = reference_profile_json();
+    CHECK(test::read_text(test::source_dir() / "profiles" / "reference.json") == reference);
+    // The reference parses as a profile and gives the defaults back.
+    const Profile p = parse_profile(reference, "reference.json");
+    CHECK(p.animation.fps == Profile{}.animation.fps);
+    CHECK(p.lipsync.smoothing_ms == Profile{}.lipsync.smoothing_ms);
+    const std::string docs = test::read_text(test::source_dir() / "docs" / "profile.md");
+    CHECK_THAT(docs, Catch::Contains(reference_profile_markdown()));
+}
+
+TEST_CASE("shipped profiles load and fit the bundled rig", "[profile]") {
+    const Profile p = load_profile(test::bundled_profile());
+    CHECK_NOTHROW(check_profile_against_rig(p, read_rig(test::bundled_rig(), RigLimits{}).rig()));
+    CHECK_THROWS_AS(load_profile(test::source_dir() / "profiles" / "missing.json"), Error);
+    CHECK_THROWS_AS(load_profile(test::source_dir() / "profiles"), Error);
+}

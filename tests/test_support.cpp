@@ -1,0 +1,141 @@
+#include "test_support.hpp"
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdint>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+extern char** environ;
+
+namespace promanim::test {
+
+std::filesystem::path source_dir() { return PROMANIM_SOURCE_DIR; }
+
+std::optional<std::filesystem::path> shared_dir() {
+    const std::filesystem::path p = source_dir().parent_path() / "shared";
+    if (std::filesystem::is_directory(p / "rigs")) return p;
+    return std::nullopt;
+}
+
+std::filesystem::path bundled_rig() { return source_dir() / "rigs" / "pim.glb"; }
+std::filesystem::path bundled_profile() { return source_dir() / "profiles" / "pim.json"; }
+std::filesystem::path example_speech() { return source_dir() / "examples" / "speech.wav"; }
+
+TempDir::TempDir(const std::string& tag) {
+    static std::atomic<int> counter{0};
+    path_ = std::filesystem::temp_directory_path() /
+            ("promanim-test-" + tag + "-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directories(path_);
+}
+
+TempDir::~TempDir() {
+    std::error_code ec;
+    // Restore write permission first: read-only folders are part of the bad-input tests.
+    std::filesystem::permissions(path_, std::filesystem::perms::owner_all, std::filesystem::perm_options::add, ec);
+    std::filesystem::remove_all(path_, ec);
+}
+
+CommandResult run_program(const std::vector<std::string>& argv) {
+    TempDir io("io");
+    const std::string out_path = (io / "stdout").string();
+    const std::string err_path = (io / "stderr").string();
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+    posix_spawn_file_actions_addopen(&actions, 1, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    std::vector<char*> args;
+    for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    pid_t pid = 0;
+    CommandResult result;
+    if (posix_spawnp(&pid, args[0], &actions, nullptr, args.data(), environ) == 0) {
+        int status = 0;
+        waitpid(pid, &status, 0);
+        result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    }
+    posix_spawn_file_actions_destroy(&actions);
+    result.out = read_text(out_path);
+    result.err = read_text(err_path);
+    return result;
+}
+
+CommandResult run_promanim(const std::vector<std::string>& args) {
+    std::vector<std::string> argv{PROMANIM_EXE};
+    argv.insert(argv.end(), args.begin(), args.end());
+    return run_program(argv);
+}
+
+bool program_available(const std::string& name) {
+    const char* path = std::getenv("PATH");
+    if (!path) return false;
+    std::stringstream dirs(path);
+    for (std::string dir; std::getline(dirs, dir, ':');)
+        if (!dir.empty() && ::access((std::filesystem::path(dir) / name).c_str(), X_OK) == 0) return true;
+    return false;
+}
+
+std::optional<ValidatorReport> validate_gltf(const std::filesystem::path& file) {
+    const std::filesystem::path script = source_dir() / "scripts" / "validate-gltf.mjs";
+    if (!program_available("node") || !std::filesystem::exists(source_dir() / "node_modules" / "gltf-validator"))
+        return std::nullopt;
+    const CommandResult r = run_program({"node", script.string(), file.string()});
+    ValidatorReport report;
+    report.raw = r.out + r.err;
+    const auto j = nlohmann::json::parse(r.out, nullptr, false);
+    if (j.is_discarded()) {
+        report.errors = -1;
+        return report;
+    }
+    report.errors = j["errors"].get<int>();
+    report.warnings = j["warnings"].get<int>();
+    for (const auto& m : j["messages"])
+        if (m["severity"].get<int>() <= 1)
+            report.codes_and_pointers.push_back(m["code"].get<std::string>() + " " + m["pointer"].get<std::string>());
+    return report;
+}
+
+void write_text(const std::filesystem::path& path, const std::string& text) {
+    std::ofstream(path, std::ios::binary) << text;
+}
+
+std::string read_text(const std::filesystem::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+void write_wav_pcm16(const std::filesystem::path& path, const std::vector<float>& samples, int rate, int channels) {
+    std::ofstream out(path, std::ios::binary);
+    auto u32 = [&out](std::uint32_t v) { out.write(reinterpret_cast<const char*>(&v), 4); };
+    auto u16 = [&out](std::uint16_t v) { out.write(reinterpret_cast<const char*>(&v), 2); };
+    const auto data_bytes = static_cast<std::uint32_t>(samples.size() * 2);
+    out.write("RIFF", 4);
+    u32(36 + data_bytes);
+    out.write("WAVEfmt ", 8);
+    u32(16);
+    u16(1);
+    u16(static_cast<std::uint16_t>(channels));
+    u32(static_cast<std::uint32_t>(rate));
+    u32(static_cast<std::uint32_t>(rate * channels * 2));
+    u16(static_cast<std::uint16_t>(channels * 2));
+    u16(16);
+    out.write("data", 4);
+    u32(data_bytes);
+    for (float s : samples) {
+        const float clamped = s > 1.0f ? 1.0f : (s < -1.0f ? -1.0f : s);
+        u16(static_cast<std::uint16_t>(static_cast<std::int16_t>(clamped * 32767.0f)));
+    }
+}
+
+}  // namespace promanim::test

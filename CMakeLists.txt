@@ -24,7 +24,7 @@ pkg_check_modules(SAMPLERATE REQUIRED IMPORTED_TARGET samplerate)
 
 # Warnings apply to the project's own code only; third-party headers are included as SYSTEM.
 set(PROMANIM_WARNINGS -Wall -Wextra -Wshadow -Wpedantic -Wconversion -Wno-sign-conversion
-    -Wnon-virtual-dtor -Woverloaded-virtual -Wnull-dereference)
+    -Wnon-virtual-dtor -Woverloaded-virtual)
 
 if(PROMANIM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

@@ -38,6 +38,11 @@ target_link_libraries(promanim_core
   PUBLIC glm::glm
   PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json Eigen3::Eigen PkgConfig::SNDFILE PkgConfig::SAMPLERATE)
 
-add_executable(promanim cli/main.cpp)
+add_executable(promanim
+  cli/main.cpp
+  cli/animate_command.cpp
+  cli/reference_profile_command.cpp
+)
 target_compile_options(promanim PRIVATE ${PROMANIM_WARNINGS})
+target_include_directories(promanim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(promanim PRIVATE promanim_core CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -148,7 +148,7 @@ TEST_CASE("exports: JSON schema, CSV rows, TextGrid tiling, Audacity labels", "[
     bool in_tier = false;
     while (std::getline(in, line)) {
         if (line.find("item [") != std::string::npos) { in_tier = false; continue; }
-        if (line.find("intervals: size") != std::string::npos) { in_tier = true; last_max = "0"; continue; }
+        if (line.find("intervals: size") != std::string::npos) { in_tier = true; last_max.assign(1, '0'); continue; }
         if (!in_tier) continue;
         const auto p = line.find("xmin = ");
         if (p != std::string::npos) { CHECK(std::stod(line.substr(p + 7)) == Approx(std::stod(last_max))); ++intervals; }

@@ -1,0 +1,95 @@
+// The main command: maps options onto a RunRequest and calls the pipeline.
+#include <iostream>
+#include <locale>
+#include <sstream>
+
+#include "cli/commands.hpp"
+#include "promanim/error.hpp"
+#include "promanim/pipeline.hpp"
+
+namespace promanim::cli {
+
+std::string format_seconds(double s) {
+    std::ostringstream out;
+    out.imbue(std::locale::classic());
+    out.setf(std::ios::fixed);
+    out.precision(3);
+    out << s;
+    return out.str();
+}
+
+namespace {
+
+struct AnimateOptions {
+    std::string audio, rig, profile, output, buffers = "sidecar";
+    double fps = 0.0;
+    std::uint64_t seed = 0;
+    double max_audio = 0.0;
+    RigLimits rig_limits;
+    bool quiet = false, verbose = false;
+    CLI::Option* fps_opt = nullptr;
+    CLI::Option* seed_opt = nullptr;
+    CLI::Option* max_audio_opt = nullptr;
+};
+
+int animate(const AnimateOptions& o) {
+    std::vector<std::string> missing;
+    if (o.audio.empty()) missing.emplace_back("the audio file (first argument)");
+    if (o.rig.empty()) missing.emplace_back("--rig");
+    if (o.profile.empty()) missing.emplace_back("--profile");
+    if (o.output.empty()) missing.emplace_back("-o/--output");
+    if (!missing.empty()) {
+        std::string list;
+        for (const std::string& m : missing) list += (list.empty() ? "" : ", ") + m;
+        throw Error(ErrorKind::Usage, "missing " + list +
+                                          "\nUsage: promanim speech.wav --rig char.glb --profile p.json -o out.glb (see --help)");
+    }
+    RunRequest request;
+    request.audio = o.audio;
+    request.rig = o.rig;
+    request.profile = o.profile;
+    request.output = o.output;
+    request.rig_limits = o.rig_limits;
+    if (o.fps_opt->count()) request.fps = o.fps;
+    if (o.seed_opt->count()) request.seed = o.seed;
+    if (o.max_audio_opt->count()) request.max_audio_s = o.max_audio;
+    request.gltf_buffers = o.buffers == "embed" ? BufferStorage::Embedded : BufferStorage::Sidecar;
+
+    const RunReport report = run_pipeline(request);
+    if (o.quiet) return 0;
+    for (const std::string& w : report.warnings) std::cerr << "promanim: warning: " << w << "\n";
+    if (o.verbose) {
+        std::cerr << "promanim: keys " << report.keys_before << " baked, " << report.keys_after << " after reduction ("
+                  << report.channels << " channels, " << report.blinks << " blinks, fps " << report.fps << ", seed "
+                  << report.seed << ")\n";
+        for (const auto& [stage, seconds] : report.stage_seconds)
+            std::cerr << "promanim:   " << stage << ": " << format_seconds(seconds) << " s\n";
+    }
+    std::cout << "wrote " << o.output << " (" << format_seconds(report.audio_s) << " s of audio, " << report.channels
+              << " channels, " << report.keys_after << " keys)\n";
+    return 0;
+}
+
+}  // namespace
+
+Command add_animate_command(CLI::App& root) {
+    auto o = std::make_shared<AnimateOptions>();
+    root.add_option("audio", o->audio, "speech recording (any format libsndfile reads: WAV, FLAC, OGG, AIFF...)");
+    root.add_option("--rig", o->rig, "rigged character: .glb, .gltf or .vrm");
+    root.add_option("--profile", o->profile, "animation profile (JSON); see profiles/reference.json");
+    root.add_option("-o,--output", o->output, "output file: .glb or .vrm (binary) or .gltf (JSON)");
+    o->fps_opt = root.add_option("--fps", o->fps, "bake rate in frames/s (default: the profile's animation.fps, 30)")
+                     ->check(CLI::Range(1.0, 240.0));
+    o->seed_opt = root.add_option("--seed", o->seed, "seed for blinks, gaze and clip choice (default: the profile's)");
+    root.add_option("--gltf-buffers", o->buffers, "for .gltf output: 'sidecar' .bin files (default) or 'embed' as data URIs")
+        ->check(CLI::IsMember({"sidecar", "embed"}));
+    o->max_audio_opt = root.add_option("--max-audio-seconds", o->max_audio, "longest accepted audio (default 14400)")
+                           ->check(CLI::PositiveNumber);
+    root.add_option("--max-rig-bytes", o->rig_limits.max_file_bytes, "largest accepted rig incl. buffers (default 2 GiB)");
+    root.add_option("--max-nodes", o->rig_limits.max_nodes, "most nodes accepted in a rig (default 100000)");
+    root.add_flag("-q,--quiet", o->quiet, "print nothing but errors");
+    root.add_flag("-v,--verbose", o->verbose, "print warnings, key counts before/after reduction and stage timings");
+    return {&root, [o] { return animate(*o); }};
+}
+
+}  // namespace promanim::cli

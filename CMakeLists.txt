@@ -33,6 +33,7 @@ endif()
 
 add_subdirectory(src)
 add_subdirectory(rigs/generator)
+add_subdirectory(bench)
 
 if(PROMANIM_BUILD_TESTS)
   enable_testing()

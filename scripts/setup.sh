@@ -9,8 +9,9 @@ cd "$(dirname "$0")/.."
 
 build_packages=(build-essential cmake pkg-config libtinygltf-dev libglm-dev libsndfile1-dev libeigen3-dev
                 libcli11-dev catch2 nlohmann-json3-dev libsamplerate0-dev)
-# sox and espeak-ng make test audio, time measures benchmarks, nodejs/npm run the validator.
-test_packages=(sox libsox-fmt-all espeak-ng time nodejs npm)
+# sox and espeak-ng make test audio, praat is the pitch/intensity oracle, time measures benchmarks,
+# nodejs/npm run the validator.
+test_packages=(sox libsox-fmt-all espeak-ng praat time nodejs npm)
 
 packages=("${build_packages[@]}")
 [[ "${1:-}" == "--build" ]] || packages+=("${test_packages[@]}")

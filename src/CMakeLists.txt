@@ -3,6 +3,7 @@
 add_library(promanim_core STATIC
   common/error.cpp
   common/random.cpp
+  common/temp_files.cpp
   decode/decode_audio.cpp
   analysis/contour.cpp
   analysis/rms_envelope.cpp
@@ -18,11 +19,16 @@ add_library(promanim_core STATIC
   analysis/tag_prominence.cpp
   analysis/group_vowels.cpp
   analysis/export_tags.cpp
+  analysis/formants.cpp
   profile/profile.cpp
   profile/json_reader.cpp
   schedule/schedule.cpp
   schedule/lipsync.cpp
   schedule/blinks.cpp
+  schedule/gestures.cpp
+  schedule/face.cpp
+  schedule/gaze.cpp
+  schedule/schedule_json.cpp
   bake/tracks.cpp
   bake/bake.cpp
   bake/reduce_keys.cpp
@@ -41,6 +47,8 @@ target_link_libraries(promanim_core
 add_executable(promanim
   cli/main.cpp
   cli/animate_command.cpp
+  cli/analyze_command.cpp
+  cli/bake_command.cpp
   cli/reference_profile_command.cpp
 )
 target_compile_options(promanim PRIVATE ${PROMANIM_WARNINGS})

@@ -14,6 +14,7 @@ add_executable(promanim_tests
   test_bake.cpp
   test_gltf.cpp
   test_cli.cpp
+  test_bad_input.cpp
 )
 target_include_directories(promanim_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(promanim_tests PRIVATE ${PROMANIM_WARNINGS})

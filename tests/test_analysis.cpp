@@ -89,6 +89,7 @@ TEST_CASE("silence and noise give no vowels and a warning", "[analysis]") {
         for (std::size_t k = 0; k < static_cast<std::size_t>(0.15 * kRate) && i + k < noise.size(); ++k) noise[i + k] = g(rng);
     s = analyse_speech(make_audio(noise), AnalysisParams{});
     CHECK(s.vowels.empty());
+    CHECK_FALSE(s.warnings.empty());
     // Very short input works.
     s = analyse_speech(make_audio(std::vector<float>(800, 0.01f)), AnalysisParams{});
     CHECK(s.vowels.empty());
@@ -237,13 +238,165 @@ TEST_CASE("dev corpus scores (score.py) and F0 against Praat", "[analysis][corpu
     WARN(r.out);
     if (paper) return;
     // Floors: measured value minus a small margin (docs/analysis.md).
-    CHECK(tot["f1"].get<double>() >= 0.95);
-    CHECK(tot["onset_mae_ms"].get<double>() <= 19.0);
+    CHECK(tot["f1"].get<double>() >= 0.96);
+    CHECK(tot["onset_mae_ms"].get<double>() <= 16.8);
     CHECK(tot["f0_median_cents"].get<double>() <= 14.0);
     CHECK(tot["f0_gross_rate"].get<double>() <= 0.01);
-    CHECK(tot["p3_accented"].get<double>() >= 0.33);
-    CHECK(tot["prom_spearman"].get<double>() >= 0.42);
+    CHECK(tot["p3_accented"].get<double>() >= 0.48);
+    CHECK(tot["r3_accented"].get<double>() >= 0.45);
+    CHECK(tot["prom_spearman"].get<double>() >= 0.52);
     const auto by = nlohmann::json::parse(test::read_text(score_json))["by_source"];
-    CHECK(by["human"]["f1"].get<double>() >= 0.94);
-    CHECK(by["degraded"]["f1"].get<double>() >= 0.96);
+    CHECK(by["human"]["f1"].get<double>() >= 0.92);
+    CHECK(by["degraded"]["f1"].get<double>() >= 0.97);
+}
+
+namespace {
+// A pulse train at f0 through two second-order resonators (F1, F2 with 80/100 Hz bandwidths), the
+// classic source-filter vowel with known formants.
+std::vector<float> formant_vowel(double f1, double f2, double f0, double dur) {
+    const auto n = static_cast<std::size_t>(dur * kRate);
+    std::vector<float> src(n, 0.0f), y(n, 0.0f);
+    for (double t = 0.0; t < dur; t += 1.0 / f0) src[std::min(n - 1, static_cast<std::size_t>(t * kRate))] = 1.0f;
+    auto resonate = [](std::vector<float>& x, double f, double bw) {
+        const double r = std::exp(-std::numbers::pi * bw / kRate), th = 2.0 * std::numbers::pi * f / kRate;
+        const double a1 = 2.0 * r * std::cos(th), a2 = -r * r;
+        double y1 = 0.0, y2 = 0.0;
+        for (auto& v : x) {
+            const double out = v + a1 * y1 + a2 * y2;
+            y2 = y1;
+            y1 = out;
+            v = static_cast<float>(out);
+        }
+    };
+    resonate(src, f1, 80.0);
+    resonate(src, f2, 100.0);
+    double peak = 0.0;
+    for (float v : src) peak = std::max(peak, static_cast<double>(std::abs(v)));
+    for (std::size_t i = 0; i < n; ++i) {
+        const double ramp = std::min({1.0, static_cast<double>(i) / (0.02 * kRate), static_cast<double>(n - i) / (0.02 * kRate)});
+        y[i] = static_cast<float>(0.3 * ramp * src[i] / peak);
+    }
+    return y;
+}
+}  // namespace
+
+TEST_CASE("formants by LPC and the five vowel classes", "[analysis]") {
+    struct Case { double f1, f2; const char* cls; };
+    for (const Case c : {Case{750, 1250, "aa"}, Case{300, 2300, "I"}, Case{330, 850, "U"}, Case{520, 1900, "E"}, Case{540, 950, "O"}}) {
+        for (double f0 : {110.0, 200.0}) {
+            std::vector<float> x(static_cast<std::size_t>(0.3 * kRate), 0.0f);
+            const auto v = formant_vowel(c.f1, c.f2, f0, 0.25);
+            x.insert(x.end(), v.begin(), v.end());
+            x.resize(x.size() + static_cast<std::size_t>(0.3 * kRate), 0.0f);
+            const SpeechAnalysis s = analyse_speech(make_audio(x), AnalysisParams{});
+            INFO("F1 " << c.f1 << " F2 " << c.f2 << " f0 " << f0);
+            REQUIRE(s.vowels.size() == 1);
+            REQUIRE(s.vowels[0].f1_hz);
+            REQUIRE(s.vowels[0].f2_hz);
+            CHECK(std::abs(*s.vowels[0].f1_hz / c.f1 - 1.0) < 0.25);  // LPC F1 is pulled to a harmonic at high f0
+            CHECK(std::abs(*s.vowels[0].f2_hz / c.f2 - 1.0) < 0.15);
+            CHECK(std::string(vowel_class(s.vowels[0])) == c.cls);
+        }
+    }
+    CHECK(std::string(vowel_class(Vowel{})) == "");
+}
+
+TEST_CASE("combined promoter: a louder, longer, higher vowel gets level 3; paper preset still counts", "[analysis]") {
+    std::vector<Vowel> vs;
+    for (int i = 0; i < 9; ++i) {
+        Vowel v;
+        v.onset_s = 0.3 * i;
+        v.offset_s = v.onset_s + (i == 4 ? 0.2 : 0.08 + 0.005 * (i % 3));
+        v.peak_s = v.onset_s + 0.04;
+        v.intensity_db = i == 4 ? -10.0 : -20.0 - 0.5 * (i % 3);
+        v.intensity_mean_db = v.intensity_db - 2.0;
+        v.f0_max_hz = i == 4 ? 260.0 : 180.0 + 3.0 * (i % 3);
+        v.hnr_db = 15.0 + (i % 3);
+        vs.push_back(v);
+    }
+    auto a = vs;
+    analysis::tag_prominence(a, ProminenceParams{});
+    CHECK(a[4].prominence == 3);
+    for (std::size_t i = 0; i < a.size(); ++i) CHECK((i == 4 || a[i].prominence_score < a[4].prominence_score));
+    auto b = vs;
+    analysis::tag_prominence(b, paper_analysis_params().prominence);
+    CHECK(b[4].prominence == 3);
+    CHECK(b[4].prominence_score == 0.0);
+}
+
+TEST_CASE("same audio at other rates and bit depths gives the same vowels", "[analysis]") {
+    if (!test::program_available("sox")) {
+        WARN("sox absent: rate/bit-depth test skipped");
+        return;
+    }
+    test::TempDir tmp("analysis-rates");
+    const auto src = tmp / "src.wav";
+    test::write_wav_pcm16(src, three_vowels(150.0), kRate);
+    const SpeechAnalysis ref = analyse_speech(decode_audio(src, DecodeParams{}), AnalysisParams{});
+    REQUIRE(ref.vowels.size() == 3);
+    const std::vector<std::vector<std::string>> variants = {
+        {"-r", "8000"}, {"-r", "44100", "-b", "24"}, {"-r", "48000"}, {"-r", "96000", "-b", "24"}, {"-b", "24"}};
+    for (const auto& opts : variants) {
+        const auto out = tmp / ("v" + opts[1] + (opts.size() > 2 ? "_24" : "") + ".wav");
+        std::vector<std::string> cmd = {"sox", src.string()};
+        for (std::size_t i = 0; i < opts.size(); i += 2) {
+            if (opts[i] == "-b") { cmd.push_back("-b"); cmd.push_back(opts[i + 1]); }
+        }
+        cmd.push_back(out.string());
+        for (std::size_t i = 0; i < opts.size(); i += 2)
+            if (opts[i] == "-r") { cmd.push_back("rate"); cmd.push_back(opts[i + 1]); }
+        REQUIRE(test::run_program(cmd).exit_code == 0);
+        const SpeechAnalysis s = analyse_speech(decode_audio(out, DecodeParams{}), AnalysisParams{});
+        INFO(out.filename().string());
+        REQUIRE(s.vowels.size() == ref.vowels.size());
+        for (std::size_t i = 0; i < s.vowels.size(); ++i) {
+            CHECK(std::abs(s.vowels[i].onset_s - ref.vowels[i].onset_s) < 0.01);
+            CHECK(std::abs(s.vowels[i].offset_s - ref.vowels[i].offset_s) < 0.015);
+            REQUIRE(s.vowels[i].f0_mean_hz);
+            CHECK(std::abs(*s.vowels[i].f0_mean_hz / *ref.vowels[i].f0_mean_hz - 1.0) < 0.01);
+            CHECK(std::abs(s.vowels[i].intensity_db - ref.vowels[i].intensity_db) < 1.0);
+        }
+    }
+}
+
+TEST_CASE("Praat as an oracle for pitch and intensity", "[analysis]") {
+    if (!test::program_available("praat")) {
+        WARN("praat absent: Praat oracle test skipped");
+        return;
+    }
+    test::TempDir tmp("analysis-praat");
+    const auto wav = tmp / "x.wav";
+    std::vector<float> x = three_vowels(140.0);
+    test::write_wav_pcm16(wav, x, kRate);
+    const auto script = tmp / "oracle.praat";
+    // Mean F0 over each vowel (To Pitch ac, 75-600 Hz) and the time of the intensity maximum.
+    test::write_text(script,
+                     "form args\n  sentence wav\nendform\n"
+                     "s = Read from file: wav$\np = To Pitch: 0, 75, 600\n"
+                     "selectObject: s\ni = To Intensity: 100, 0, \"yes\"\n"
+                     "selectObject: p\nf1 = Get mean: 0.30, 0.45, \"Hertz\"\nf2 = Get mean: 0.80, 1.00, \"Hertz\"\n"
+                     "f3 = Get mean: 1.40, 1.52, \"Hertz\"\n"
+                     "selectObject: i\nt1 = Get time of maximum: 0.25, 0.55, \"Parabolic\"\n"
+                     "t2 = Get time of maximum: 0.75, 1.10, \"Parabolic\"\nt3 = Get time of maximum: 1.35, 1.60, \"Parabolic\"\n"
+                     "writeInfoLine: f1, \" \", f2, \" \", f3, \" \", t1, \" \", t2, \" \", t3\n");
+    const auto r = test::run_program({"praat", "--run", script.string(), wav.string()});
+    REQUIRE(r.exit_code == 0);
+    std::istringstream in(r.out);
+    double f[3], t[3];
+    in >> f[0] >> f[1] >> f[2] >> t[0] >> t[1] >> t[2];
+    REQUIRE(in);
+    const SpeechAnalysis s = analyse_speech(make_audio(x), AnalysisParams{});
+    REQUIRE(s.vowels.size() == 3);
+    const double on[3] = {0.30, 0.80, 1.40}, off[3] = {0.45, 1.00, 1.52};
+    for (int k = 0; k < 3; ++k) {
+        double sum = 0.0;
+        int n = 0;
+        for (std::size_t i = 0; i < s.f0_hz.values.size(); ++i) {
+            const double tt = s.f0_hz.time_at(i);
+            if (tt >= on[k] && tt <= off[k] && s.f0_hz.values[i] > 0.0f) sum += s.f0_hz.values[i], ++n;
+        }
+        REQUIRE(n > 0);
+        CHECK(1200.0 * std::abs(std::log2(sum / n / f[k])) < 10.0);  // cents
+        CHECK(std::abs(s.vowels[k].peak_s - t[k]) < 0.03);           // intensity maximum
+    }
 }

@@ -106,7 +106,7 @@ TEST_CASE("baking covers the whole audio and maps controllers onto their bounds"
     Tracks tracks = bake(s, doc.rig(), profile, 30.0);
     CHECK(tracks.last_frame == 61);  // ceil(2.01 * 30): the last frame is at or after the end
     CHECK(validate(tracks).empty());
-    REQUIRE(tracks.tracks.size() == 2);
+    REQUIRE(tracks.tracks.size() == 2);  // the face mesh's weights and the head rotation
 
     const auto users = doc.rig().morph_target_users("jawOpen");
     REQUIRE(users.size() == 1);

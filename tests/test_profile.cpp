@@ -33,7 +33,7 @@ TEST_CASE("an empty profile gives the documented defaults", "[profile]") {
     CHECK(p.blinks.duration_s == 0.5);
     CHECK(p.blinks.interval == BlinkInterval::IType);
     CHECK(p.decode.analysis_rate_hz == 16000);
-    CHECK_FALSE(p.controllers.jaw.driven());
+    CHECK_FALSE(driven(p.controllers.jaw));
 }
 
 TEST_CASE("profile values and controllers are read", "[profile]") {
@@ -45,19 +45,40 @@ TEST_CASE("profile values and controllers are read", "[profile]") {
             "blink_left": {"morph": "eyeBlinkLeft"},
             "blink_right": null
         },
-        "blinks": {"interval": "jtype"}
+        "blinks": {"interval": "jtype"},
+        "gestures": {"head": {"clips": ["head_nod"], "strokes": {"head_nod": 0.3}},
+                     "exclusions": [{"head": "head_nod", "arms": "arms_head_scratch"}]},
+        "gaze": {"points": [{"node": "Head"}, {"position": [0, 1, 2]}], "forward": [0, 0, -1]}
     })",
                                     "p.json");
     CHECK(p.animation.fps == 24.0);
     CHECK(p.animation.seed == 7);
-    CHECK(p.controllers.jaw.kind == Controller::Kind::NodeRotation);
-    CHECK(p.controllers.jaw.axis.x == Approx(1.0f));  // normalised
-    CHECK(p.controllers.jaw.max == 20.0);
-    CHECK(p.controllers.jaw.json_path == "controllers.jaw");
-    CHECK(p.controllers.blink_left.kind == Controller::Kind::Morph);
-    CHECK(p.controllers.blink_left.max == 1.0);
-    CHECK_FALSE(p.controllers.blink_right.driven());
+    REQUIRE(p.controllers.jaw.size() == 1);
+    CHECK(p.controllers.jaw[0].kind == Controller::Kind::NodeRotation);
+    CHECK(p.controllers.jaw[0].axis.x == Approx(1.0f));  // normalised
+    CHECK(p.controllers.jaw[0].max == 20.0);
+    CHECK(p.controllers.jaw[0].json_path == "controllers.jaw");
+    REQUIRE(p.controllers.blink_left.size() == 1);
+    CHECK(p.controllers.blink_left[0].kind == Controller::Kind::Morph);
+    CHECK(p.controllers.blink_left[0].max == 1.0);
+    CHECK_FALSE(driven(p.controllers.blink_right));
     CHECK(p.blinks.interval == BlinkInterval::JType);
+    CHECK(p.gestures.head.clips == std::vector<std::string>{"head_nod"});
+    CHECK(p.gestures.head.strokes.at(0).second == 0.3);
+    CHECK(p.gestures.exclusions.at(0).second == "arms_head_scratch");
+    REQUIRE(p.gaze.points.size() == 2);
+    CHECK(p.gaze.points[0].node == "Head");
+    CHECK(p.gaze.points[1].position.z == 2.0f);
+    CHECK(p.gaze.forward.z == -1.0f);
+}
+
+TEST_CASE("a role may list several controllers", "[profile]") {
+    const Profile p = parse_profile(R"({"controllers": {"brow_raise": [
+        {"morph": "browInnerUp"}, {"morph": "browOuterUpLeft", "max": 0.5}]}})",
+                                    "p.json");
+    REQUIRE(p.controllers.brow_raise.size() == 2);
+    CHECK(p.controllers.brow_raise[1].json_path == "controllers.brow_raise[1]");
+    CHECK(p.controllers.brow_raise[1].max == 0.5);
 }
 
 TEST_CASE("bad profiles are refused with the JSON path of the problem", "[profile]") {
@@ -78,6 +99,12 @@ TEST_CASE("bad profiles are refused with the JSON path of the problem", "[profil
     expect_profile_error(R"({"controllers": {"jaw": {"morph": "jawOpen", "max": 2}}})",
                          {"controllers.jaw.max", "out of range"});
     expect_profile_error(R"({"version": 2})", {"version", "out of range"});
+    expect_profile_error(R"({"gestures": {"head": {"clips": "head_nod"}}})", {"gestures.head.clips", "expected an array"});
+    expect_profile_error(R"({"gestures": {"head": {"clips": ["head_nod", 3]}}})", {"gestures.head.clips[1]", "expected a string"});
+    expect_profile_error(R"({"gestures": {"arms": {"frequency": 1.5}}})", {"gestures.arms.frequency", "out of range"});
+    expect_profile_error(R"({"gaze": {"points": [{"node": "Head", "position": [0, 0, 0]}]}})", {"gaze.points[0]", "exactly one"});
+    expect_profile_error(R"({"gaze": {"min_hold_s": 5, "max_hold_s": 2}})", {"gaze.max_hold_s", "min_hold_s"});
+    expect_profile_error(R"({"analysis": {"pitch": {"floor_hz": 200, "ceiling_hz": 300}}})", {"analysis.pitch.ceiling_hz", "twice"});
     expect_profile_error("{\"animation\": {\n  \"fps\": 30,\n}", {"p.json:3:1", "not valid JSON"});
     expect_profile_error("[1, 2]", {"(top level)", "expected an object"});
 }
@@ -87,7 +114,9 @@ TEST_CASE("a profile naming what the rig lacks is refused naming it", "[profile]
     Profile ok = parse_profile(R"({"controllers": {"jaw": {"morph": "jawOpen"}}})", "p.json");
     CHECK_NOTHROW(check_profile_against_rig(ok, rig));
     Profile bad = parse_profile(R"({"controllers": {"jaw": {"morph": "jawOpn"},
-                                                    "blink_left": {"node": "EyeLid_L"}}})",
+                                                    "blink_left": {"node": "EyeLid_L"}},
+                                    "gestures": {"head": {"clips": ["head_nodd"]}},
+                                    "gaze": {"eyes": ["Eye_X"]}})",
                                 "p.json");
     try {
         check_profile_against_rig(bad, rig);
@@ -98,6 +127,8 @@ TEST_CASE("a profile naming what the rig lacks is refused naming it", "[profile]
         CHECK_THAT(e.what(), Catch::Contains("did you mean \"jawOpen\""));
         CHECK_THAT(e.what(), Catch::Contains("controllers.blink_left.node"));
         CHECK_THAT(e.what(), Catch::Contains("EyeLid_L"));
+        CHECK_THAT(e.what(), Catch::Contains("gestures.head.clips[0]: the rig has no clip \"head_nodd\" (did you mean \"head_nod\"?)"));
+        CHECK_THAT(e.what(), Catch::Contains("gaze.eyes[0]"));
     }
 }
 

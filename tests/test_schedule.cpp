@@ -4,8 +4,12 @@
 #include <cmath>
 #include <numbers>
 
+#include "common/random.hpp"
 #include "promanim/analysis.hpp"
+#include "promanim/profile.hpp"
+#include "promanim/rig.hpp"
 #include "promanim/schedule.hpp"
+#include "test_support.hpp"
 
 using namespace promanim;
 
@@ -132,4 +136,234 @@ TEST_CASE("the schedule's invariant check catches overlaps and out-of-range valu
     s.blinks = {{0.0, 0.15, 0.35}, {1.0, 0.15, 0.35}};
     s.jaw_open.values = {0.0f, 1.0f};
     CHECK(validate(s).empty());
+}
+
+// ---- Gestures and face (sections 4, 5.1, 5.3) on long synthetic analyses ----
+
+namespace {
+
+// Ten minutes of "speech": a vowel every 0.3 s in phrases of 8, a 0.6 s pause between phrases, a
+// prominence pattern of 0..3, tone units = phrases, locution groups = 4 phrases.
+SpeechAnalysis synthetic_speech(double minutes, std::uint64_t seed = 9) {
+    Random rng(seed, "test");
+    SpeechAnalysis a;
+    a.duration_s = minutes * 60.0;
+    double t = 0.5;
+    int phrase = 0;
+    while (t + 3.0 < a.duration_s) {
+        for (int i = 0; i < 8; ++i) {
+            Vowel v;
+            v.onset_s = t;
+            v.peak_s = t + 0.05;
+            v.offset_s = t + 0.12;
+            const double r = rng.uniform();
+            v.prominence = r < 0.4 ? 0 : r < 0.7 ? 1 : r < 0.9 ? 2 : 3;
+            v.tone_unit = phrase;
+            v.locution_group = phrase / 4;
+            v.activation = rng.uniform(-1.0, 1.0);
+            v.f0_max_hz = 120.0 + 40.0 * rng.uniform();
+            v.f0_slope_st_per_s = rng.uniform(-30.0, 30.0);
+            a.vowels.push_back(v);
+            t += 0.3;
+        }
+        t += 0.6;
+        ++phrase;
+    }
+    a.rms_db.step_s = 0.01;
+    return a;
+}
+
+const Rig& bundled() {
+    static const RigDocument doc = read_rig(test::bundled_rig(), RigLimits{});
+    return doc.rig();
+}
+
+}  // namespace
+
+TEST_CASE("head strokes land on the peaks of vowels at or above the level", "[schedule]") {
+    const SpeechAnalysis a = synthetic_speech(10);
+    const Profile p = load_profile(test::bundled_profile());
+    const auto clips = schedule_gestures(a, bundled(), p.gestures, 7);
+    std::size_t head = 0;
+    for (const ClipEvent& c : clips) {
+        if (c.set != "head") continue;
+        ++head;
+        REQUIRE(c.vowel >= 0);
+        const Vowel& v = a.vowels[static_cast<std::size_t>(c.vowel)];
+        CHECK(v.prominence >= 3);
+        CHECK(std::abs(c.stroke_s - v.peak_s) <= 1.0 / 30.0);
+        // The stroke is where the clip's own apex plays.
+        const RigClip& clip = bundled().clips[static_cast<std::size_t>(bundled().find_clip(c.clip))];
+        CHECK(c.start_s + *clip.stroke_s / c.speed == Approx(c.stroke_s).margin(1e-9));
+    }
+    std::size_t level3 = 0;
+    for (const Vowel& v : a.vowels) level3 += v.prominence == 3;
+    INFO("head clips " << head << " of " << level3 << " level-3 vowels");
+    CHECK(head > level3 / 4);  // most are placed; some fall inside the previous clip
+}
+
+TEST_CASE("no two clips overlap in one set and excluded pairs never clash", "[schedule]") {
+    const SpeechAnalysis a = synthetic_speech(10);
+    Profile p = load_profile(test::bundled_profile());
+    p.gestures.arms.frequency = 1.0;
+    const auto clips = schedule_gestures(a, bundled(), p.gestures, 11);
+    Schedule s;
+    s.duration_s = a.duration_s;
+    s.clips = clips;
+    CHECK(validate(s).empty());
+    std::size_t scratches = 0;
+    for (const ClipEvent& arm : clips) {
+        if (arm.set != "arms") continue;
+        scratches += arm.clip == "arms_head_scratch";
+        for (const ClipEvent& head : clips) {
+            if (head.set != "head" || head.end_s <= arm.start_s || head.start_s >= arm.end_s) continue;
+            for (const auto& [h, ar] : p.gestures.exclusions) CHECK_FALSE((h == head.clip && ar == arm.clip));
+        }
+    }
+    CHECK(scratches > 0);  // the exclusion is exercised, not vacuous
+}
+
+TEST_CASE("body and leg shift counts follow frequency times vowel count", "[schedule]") {
+    const SpeechAnalysis a = synthetic_speech(10);
+    Profile p = load_profile(test::bundled_profile());
+    p.gestures.emotion = false;  // the slider alone
+    for (double f : {0.02, 0.05, 0.1}) {
+        p.gestures.body.frequency = f;
+        p.gestures.legs.frequency = f / 2;
+        const auto clips = schedule_gestures(a, bundled(), p.gestures, 3);
+        const auto count = [&](const char* set) {
+            return static_cast<double>(std::count_if(clips.begin(), clips.end(), [&](const ClipEvent& c) { return c.set == set; }));
+        };
+        const double n = static_cast<double>(a.vowels.size());
+        INFO("frequency " << f << ": body " << count("body") << " legs " << count("legs") << " of " << n << " vowels");
+        CHECK(count("body") == Approx(f * n).epsilon(0.10));
+        CHECK(count("legs") == Approx(f / 2 * n).epsilon(0.10));
+    }
+}
+
+TEST_CASE("arm beats alternate sides", "[schedule]") {
+    const SpeechAnalysis a = synthetic_speech(10);
+    Profile p = load_profile(test::bundled_profile());
+    p.gestures.arms.clips = {"arms_beat_left", "arms_beat_right"};
+    const auto clips = schedule_gestures(a, bundled(), p.gestures, 5);
+    int alternations = 0, repeats = 0;
+    std::string previous;
+    for (const ClipEvent& c : clips) {
+        if (c.set != "arms") continue;
+        if (!previous.empty()) (c.clip == previous ? repeats : alternations)++;
+        previous = c.clip;
+    }
+    INFO(alternations << " alternations, " << repeats << " repeats");
+    CHECK(alternations > 3 * repeats);
+}
+
+TEST_CASE("activation scales gesture amplitude when emotion is on", "[schedule]") {
+    const SpeechAnalysis a = synthetic_speech(10);
+    Profile p = load_profile(test::bundled_profile());
+    const auto clips = schedule_gestures(a, bundled(), p.gestures, 5);
+    for (const ClipEvent& c : clips) {
+        const double act = a.vowels[static_cast<std::size_t>(c.vowel)].activation;
+        CHECK(c.weight == Approx(0.8 + 0.4 * (act + 1) / 2));
+    }
+    p.gestures.emotion = false;
+    for (const ClipEvent& c : schedule_gestures(a, bundled(), p.gestures, 5)) CHECK(c.weight == 1.0);
+}
+
+TEST_CASE("gaze spends the configured share of time on the root point", "[schedule]") {
+    const SpeechAnalysis a = synthetic_speech(10);
+    for (double amount : {0.3, 0.5, 0.8}) {
+        GazeParams p;
+        p.root_amount = amount;
+        p.eyes = {"Eye_L", "Eye_R"};
+        const auto shifts = schedule_gaze(a, bundled(), p, 21);
+        double on_root = 0.0;
+        for (std::size_t i = 0; i < shifts.size(); ++i) {
+            const double end = i + 1 < shifts.size() ? shifts[i + 1].start_s : a.duration_s;
+            if (shifts[i].point == -1) on_root += end - shifts[i].start_s;
+            CHECK(std::abs(shifts[i].yaw_deg) <= p.max_yaw_deg);
+            CHECK(std::abs(shifts[i].pitch_deg) <= p.max_pitch_deg);
+        }
+        INFO("amount " << amount);
+        CHECK(on_root / a.duration_s == Approx(amount).margin(0.05));
+    }
+}
+
+TEST_CASE("gaze points are looked at and large shifts bring the head", "[schedule]") {
+    const SpeechAnalysis a = synthetic_speech(2);
+    GazeParams p;
+    p.eyes = {"Eye_L", "Eye_R"};
+    p.head_node = "Head";
+    GazePoint left_point;
+    left_point.position = glm::vec3(2.0f, 1.6f, 2.0f);  // the character's left (+X), at eye height, 45 deg
+    p.points = {left_point};
+    p.max_yaw_deg = 60.0;
+    const auto shifts = schedule_gaze(a, bundled(), p, 2);
+    bool saw_point = false;
+    for (const GazeShift& s : shifts) {
+        if (s.point != 0) continue;
+        saw_point = true;
+        CHECK(s.yaw_deg == Approx(45.0).margin(3.0));
+        CHECK(std::abs(s.pitch_deg) < 3.0);
+        CHECK(s.head_follow == p.head_follow);
+    }
+    CHECK(saw_point);
+}
+
+TEST_CASE("adding a gaze point does not change the blinks or the gestures", "[schedule]") {
+    const SpeechAnalysis a = synthetic_speech(3);
+    Profile p = load_profile(test::bundled_profile());
+    const Schedule s1 = schedule_behaviour(a, bundled(), p, 4);
+    GazePoint extra;
+    extra.node = "Hand_L";
+    p.gaze.points.push_back(extra);
+    const Schedule s2 = schedule_behaviour(a, bundled(), p, 4);
+    REQUIRE(s1.blinks.size() == s2.blinks.size());
+    for (std::size_t i = 0; i < s1.blinks.size(); ++i) CHECK(s1.blinks[i].start_s == s2.blinks[i].start_s);
+    REQUIRE(s1.clips.size() == s2.clips.size());
+    for (std::size_t i = 0; i < s1.clips.size(); ++i) CHECK(s1.clips[i].clip == s2.clips[i].clip);
+}
+
+TEST_CASE("brows rise on level 2 and 3 vowels by the same amount and frown on falling pitch", "[schedule]") {
+    const SpeechAnalysis a = synthetic_speech(5);
+    BrowParams p;
+    const auto raises = schedule_brows(a, p);
+    REQUIRE_FALSE(raises.empty());
+    for (const BrowEvent& b : raises) {
+        CHECK(b.amount == p.amount);
+        CHECK_FALSE(b.frown);
+        CHECK(b.peak_s - b.start_s == Approx(p.rise_s).margin(1e-9));
+    }
+    for (std::size_t i = 1; i < raises.size(); ++i) CHECK(raises[i].start_s >= raises[i - 1].end_s);
+    p.frowns = true;
+    p.pitch_driven = true;
+    const auto mixed = schedule_brows(a, p);
+    const auto frowns = std::count_if(mixed.begin(), mixed.end(), [](const BrowEvent& b) { return b.frown; });
+    CHECK(frowns > 0);
+    CHECK(frowns < static_cast<std::ptrdiff_t>(mixed.size()));
+}
+
+TEST_CASE("mouth shapes sit on every vowel scaled by prominence", "[schedule]") {
+    const SpeechAnalysis a = synthetic_speech(1);
+    const auto shapes = schedule_mouth(a, MouthParams{}, false);
+    REQUIRE(shapes.size() == a.vowels.size());
+    for (std::size_t i = 0; i < shapes.size(); ++i) {
+        CHECK(shapes[i].shape == "U");
+        CHECK(shapes[i].weight == Approx(0.5 * (1.0 + 2.0 * a.vowels[i].prominence / 3.0) / 3.0));
+    }
+}
+
+TEST_CASE("a schedule survives its JSON form exactly", "[schedule]") {
+    const SpeechAnalysis a = synthetic_speech(1);
+    const Profile p = load_profile(test::bundled_profile());
+    Schedule s = schedule_behaviour(a, bundled(), p, 8);
+    s.jaw_open.values = {0.0f, 0.25f, 0.123456789f};
+    const std::string text = schedule_to_json(s);
+    const Schedule back = schedule_from_json(text, "s.json");
+    CHECK(schedule_to_json(back) == text);
+    CHECK(back.clips.size() == s.clips.size());
+    CHECK(back.jaw_open.values[2] == s.jaw_open.values[2]);
+    CHECK_THROWS_WITH(schedule_from_json(R"({"format": "promanim-schedule", "version": 1, "duration_s": 1,
+        "jaw_open": {"start_s": 0, "step_s": 0.01, "values": []}, "clips": [{"set": "hands"}],
+        "blinks": [], "brows": [], "mouth": [], "gaze": []})", "s.json"),
+                      Catch::Contains("s.json: clips[0].set"));
 }

@@ -36,8 +36,9 @@ struct VowelFilterParams {
 
 // Section 2.1: intensity contour of the filtered signal with a Gaussian window.
 struct IntensityParams {
-    double sigma_ms = 18.0;  // Gaussian sigma; [5, 100] ms. The paper's "80 ms" window is Praat's
-                             // 3.2/(40 Hz) window, whose effective sigma is ~17.8 ms (issue 3)
+    double sigma_ms = 16.0;  // Gaussian sigma; [5, 100] ms. The paper's "80 ms" window is Praat's
+                             // 3.2/(40 Hz) window, whose effective sigma is ~17.8 ms (issue 3; paper
+                             // preset 17.8); 16 measured best (onset 16.1 ms vs 17.2 at 18; 15 loses F1)
     double hop_ms = 5.0;     // contour step; [1, 20] ms
 };
 
@@ -51,7 +52,7 @@ struct VowelDetectParams {
     double max_duration_ms = 450.0;    // longer events are cut to this around the peak; [100, 2000] ms
     double silence_gate_db = 30.0;     // peak must be within this of the file's reference level; [5, 80] dB
     double reference_percentile = 0.95;  // which frame level is "the file's level"; [0.5, 1]
-    double onset_drop_db = 4.0;        // boundary refinement: onset/offset where the contour is this far
+    double onset_drop_db = 4.5;        // boundary refinement: onset/offset where the contour is this far
     double offset_drop_db = 6.0;       // below the peak (inside the derivative extrema); [0, 30] dB, 0 = off
     double min_voiced_fraction = 0.4;  // share of pitch frames in the vowel that must be voiced; [0, 1]
 };
@@ -85,6 +86,21 @@ struct ProminenceParams {
     bool robust = true;        // median and 1.4826*MAD instead of mean and SD (outliers); paper: false
     bool pitch_detrend = false; // measure F0 against a straight declination line fitted to the
                                // utterance instead of its mean (measured worse here); paper: false
+    // Combined promoter (default; paper: false = the per-feature count above). Each feature is first
+    // a local contrast (the vowel minus the mean of its `*_context_vowels` neighbours on each side),
+    // then a robust z-score against the utterance; the score is the weighted mean of the z-scores and
+    // each level_k it exceeds promotes the vowel one level (docs/analysis.md "Prominence").
+    bool combined = true;
+    int context_vowels = 1;           // neighbours each side for intensity and duration; [0, 5], 0 = utterance only
+    int pitch_context_vowels = 3;     // neighbours each side for F0 max; [0, 8]
+    double intensity_weight = 1.0;    // peak dB of the vowel band (local contrast); [0, 4]
+    double intensity_mean_weight = 1.0;  // mean dB over the vowel (utterance z only); [0, 4]
+    double duration_weight = 0.5;     // log duration (local contrast); [0, 4]
+    double pitch_weight = 0.5;        // F0 max in semitones (local contrast), unvoiced counts 0; [0, 4]
+    double voice_weight = 1.0;        // HNR dB (clear, modal voice), missing counts 0; [0, 4]
+    double level1_k = -0.4;           // score thresholds for levels 1, 2, 3, ascending; [-3, 3]
+    double level2_k = -0.1;
+    double level3_k = 0.2;
 };
 
 // Section 2.2, Table 1: vowels -> tone units -> locution groups.
@@ -111,6 +127,9 @@ struct Vowel {
     double activation = 0.0;             // arousal proxy in [-1, 1] (docs/analysis.md)
     double evaluation = 0.0;             // valence proxy in [-1, 1] (docs/analysis.md)
     int prominence = 0;                  // 0..3 from the promoter (section 2.1, ref [22])
+    double prominence_score = 0.0;       // combined promoter score (deviations; 0 with the paper preset)
+    std::optional<double> f1_hz;         // first formant at the peak (LPC), empty when not measurable
+    std::optional<double> f2_hz;         // second formant at the peak (LPC)
     int tone_unit = 0;                   // index into SpeechAnalysis::tone_units
     int locution_group = 0;              // index of the locution group (section 2.2, Table 1)
     Contour f0_contour;                  // 10 ms F0 in Hz over the vowel, 0 where unvoiced
@@ -150,6 +169,17 @@ struct SpeechAnalysis {
 // Broadband RMS envelope in dBFS (floor -120 dB), the "audio float" the paper drives the jaw with.
 Contour rms_envelope_db(const Audio& audio, const EnvelopeParams& params);
 
+// LPC formant measurement at each vowel's peak (issue 4: the viseme follows the vowel's F1/F2).
+struct FormantParams {
+    bool enabled = true;
+    double window_ms = 25.0;       // Hann window; [10, 50] ms
+    double preemphasis_hz = 50.0;  // first-order pre-emphasis from this frequency; [0, 200] Hz
+    int lpc_order = 10;            // at the ~8 kHz analysis rate (2 + kHz); [6, 16]
+    double max_bandwidth_hz = 500.0;  // wider resonances are not formants; [100, 1000] Hz
+    double min_f1_hz = 180.0;      // resonances below are the voice source, not F1; [50, 400] Hz
+    int analysis_rate_hz = 8000;   // the signal is decimated to about this rate first; [6000, 16000] Hz
+};
+
 struct AnalysisParams {
     EnvelopeParams envelope;
     VowelFilterParams filter;
@@ -159,7 +189,12 @@ struct AnalysisParams {
     VoiceQualityParams voice;
     ProminenceParams prominence;
     GroupParams groups;
+    FormantParams formants;
 };
+
+// Five mouth classes from F1/F2 (docs/analysis.md "Formants"): "aa" (open), "E" (mid front), "I"
+// (close front), "O" (mid back / rounded), "U" (close back); "" when the vowel has no formants.
+const char* vowel_class(const Vowel& v);
 
 // The constants of the paper as written (profile `analysis.preset: "paper"`); the defaults above are
 // the best values measured on the development corpus.

@@ -23,6 +23,19 @@ struct RunRequest {
     std::optional<double> max_audio_s;     // replaces decode.max_duration_s
     RigLimits rig_limits;
     BufferStorage gltf_buffers = BufferStorage::Sidecar;
+    std::optional<std::filesystem::path> tags_out;      // the analysis as JSON (docs/analysis.md)
+    std::optional<std::filesystem::path> schedule_out;  // the schedule as JSON (docs/schedule.md)
+};
+
+// `promanim bake`: an (edited) schedule instead of audio.
+struct BakeRequest {
+    std::filesystem::path schedule;
+    std::filesystem::path rig;
+    std::filesystem::path profile;
+    std::filesystem::path output;
+    std::optional<double> fps;
+    RigLimits rig_limits;
+    BufferStorage gltf_buffers = BufferStorage::Sidecar;
 };
 
 struct RunReport {
@@ -33,6 +46,8 @@ struct RunReport {
     std::size_t keys_before = 0;
     std::size_t keys_after = 0;
     std::size_t blinks = 0;
+    std::size_t vowels = 0;
+    std::size_t clips = 0;
     std::size_t bytes_written = 0;
     std::vector<std::string> warnings;
     std::vector<std::pair<std::string, double>> stage_seconds;  // in pipeline order
@@ -40,6 +55,9 @@ struct RunReport {
 
 // Throws Error with the kind of the first thing that went wrong; writes nothing on failure.
 RunReport run_pipeline(const RunRequest& request);
+
+// Bakes a schedule file onto the rig. Schedule problems are Error(Profile) naming the file and path.
+RunReport run_bake(const BakeRequest& request);
 
 // Refuses an output that is one of the inputs (or that a side-car would overwrite), and an output
 // folder that does not exist. Called before any work is done. Throws Error(Output).

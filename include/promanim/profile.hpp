@@ -27,14 +27,97 @@ struct Controller {
     double min = 0.0;
     double max = 1.0;
     std::string json_path;          // where it was defined, for messages
-
-    bool driven() const { return kind != Kind::None; }
 };
 
+// A role may be driven by several channels at once (a brow raise = inner + both outer shapes).
+using ControllerList = std::vector<Controller>;
+inline bool driven(const ControllerList& list) { return !list.empty(); }
+
 struct Controllers {
-    Controller jaw;          // section 5.4
-    Controller blink_left;   // section 5.2
-    Controller blink_right;
+    ControllerList jaw;            // section 5.4
+    ControllerList blink_left;     // section 5.2
+    ControllerList blink_right;
+    ControllerList brow_raise;     // section 5.1
+    ControllerList brow_frown;     // section 5.1 future work: frowns on falling pitch
+    ControllerList mouth_shape;    // section 5.4: the schwa/U shape laid over the jaw at each vowel
+    ControllerList viseme_aa, viseme_E, viseme_I, viseme_O, viseme_U;  // vowel shapes chosen by formants
+    ControllerList look_up, look_down, look_left, look_right;            // gaze by morphs when no eye joints
+};
+
+// One character set of the gesture space (section 4): its clips, its mask and how often it moves.
+struct ClipSetParams {
+    bool enabled = true;
+    std::vector<std::string> clips;   // the rig's clips this set may play (the profile's subset, 4.3)
+    std::vector<std::string> nodes;   // mask: nodes the set may move; empty = every node its clips key
+    int min_level = 0;                // vowels of lower prominence never get a clip; [0, 3]
+    double frequency = 1.0;           // share of eligible vowels that get a clip (the paper's slider); [0, 1]
+    double min_gap_s = 0.2;           // rest between two clips of the set; [0, 10] s
+    double blend_s = 0.2;             // cross-fade in and out; [0, 5] s
+    double amplitude = 1.0;           // 1 = as authored; [0, 2]
+    double max_speedup = 1.5;         // a clip may play this much faster to fit before the next; [1, 4]
+    std::vector<std::pair<std::string, double>> strokes;  // clip -> stroke time in s (else extras.stroke_s,
+                                                          // else the frame of peak angular speed)
+};
+
+inline ClipSetParams clip_set(int min_level, double frequency, double min_gap_s, double blend_s) {
+    ClipSetParams p;
+    p.min_level = min_level;
+    p.frequency = frequency;
+    p.min_gap_s = min_gap_s;
+    p.blend_s = blend_s;
+    return p;
+}
+
+struct GestureParams {
+    // Head on level-3 vowels (the paper's default); body and legs by the frequency slider over all
+    // vowels with long blends; arms on level 2 and 3.
+    ClipSetParams head = clip_set(3, 1.0, 0.3, 0.25);
+    ClipSetParams body = clip_set(0, 0.05, 2.0, 0.6);
+    ClipSetParams arms = clip_set(2, 0.6, 0.4, 0.25);
+    ClipSetParams legs = clip_set(0, 0.03, 3.0, 0.6);
+    double head_repeat = 0.6;         // chance the previous head clip repeats within a locution group (Kendon); [0, 1]
+    std::vector<std::pair<std::string, std::string>> exclusions;  // (head clip, arm clip) never overlap
+    bool emotion = true;              // activation scales amplitude and frequency (beyond the paper)
+    double emotion_amplitude_min = 0.8, emotion_amplitude_max = 1.2;  // at activation -1 / +1; [0, 2]
+    double emotion_frequency_min = 0.6, emotion_frequency_max = 1.0;  // [0, 1]
+};
+
+struct BrowParams {
+    bool enabled = true;
+    int min_level = 2;                // section 5.1: level 2 and 3 vowels raise the brows; [0, 3]
+    double amount = 1.0;              // of the controller's range, the same every time by default; [0, 1]
+    bool pitch_driven = false;        // amount from the vowel's F0 excursion instead (future work)
+    bool frowns = false;              // falling pitch frowns instead of raising (future work)
+    double frown_slope_st_per_s = -15.0;  // F0 slope at or below which a vowel frowns; [-200, 0] st/s
+    double rise_s = 0.12, hold_s = 0.15, fall_s = 0.35;  // [0.01, 2] s each
+};
+
+struct MouthParams {
+    bool enabled = true;
+    double amount = 0.5;              // shape weight at a level-3 vowel; [0, 1]
+    bool scale_by_prominence = true;  // level 0 gets a third of it, level 3 all of it
+    bool visemes = true;              // pick aa/E/I/O/U from the formants when the rig has them
+};
+
+struct GazePoint {
+    std::string node;                 // a node of the rig's scene, or empty for a position
+    glm::vec3 position{0.0f};         // rig units, scene space
+};
+
+struct GazeParams {
+    bool enabled = true;
+    double root_amount = 0.5;         // share of time on the root point (Fukayama's 50 % gaze amount); [0, 1]
+    std::vector<GazePoint> points;    // focus objects; none = small aversions around the root point
+    std::vector<std::string> eyes;    // eye joints driven by look-at; empty = look_* morph controllers
+    glm::vec3 forward{0.0f, 0.0f, 1.0f};  // the character's facing in scene space (glTF +Z; VRM 0.x -Z)
+    std::string head_node;            // joins in for large shifts; empty = no head follow
+    double min_hold_s = 0.8, max_hold_s = 3.0;  // hold on a point; [0.1, 30] s
+    double shift_s = 0.07;            // saccade duration; [0.01, 0.5] s
+    double max_yaw_deg = 30.0, max_pitch_deg = 20.0;  // eye rotation limits; [0, 60] deg
+    double aversion_yaw_deg = 12.0, aversion_pitch_deg = 8.0;  // spread of gaze aversions; [0, 60] deg
+    double head_follow = 0.3;         // share of a large shift the head takes; [0, 1]
+    double head_follow_above_deg = 10.0;  // shifts larger than this move the head; [0, 90] deg
+    double snap_to_vowel_s = 0.3;     // shifts move to a vowel onset this close (relative to vowels); [0, 2] s
 };
 
 struct AnimationParams {
@@ -47,7 +130,7 @@ struct AnimationParams {
 struct LipSyncParams {
     bool enabled = true;
     double smoothing_ms = 25.0;   // Gaussian sigma of the zero-phase smoother (the paper's curve filter); [0, 500] ms
-    double gate_db = -40.0;       // level, relative to the file's loud speech, below which the jaw is closed; [-90, 0] dB
+    double gate_db = -30.0;       // level, relative to the file's loud speech, below which the jaw is closed; [-90, 0] dB
     double silence_floor_db = -80.0;  // absolute level (dBFS) below which the jaw is closed whatever the file's level; [-120, -20] dB
     double range_db = 30.0;       // level span above the gate that maps onto 0..1 openness; [1, 90] dB
     double min_open = 0.03;       // openness that counts as closed after mapping (deadband); [0, 0.5]
@@ -77,6 +160,10 @@ struct Profile {
     Controllers controllers;
     LipSyncParams lipsync;
     BlinkParams blinks;
+    GestureParams gestures;
+    BrowParams brows;
+    MouthParams mouth;
+    GazeParams gaze;
     BakeParams bake;
 };
 

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include <glm/gtc/quaternion.hpp>
+#include <glm/mat4x4.hpp>
 #include <glm/vec3.hpp>
 
 namespace promanim {
@@ -49,6 +50,7 @@ struct RigClip {
     std::string name;
     double duration_s = 0.0;
     std::vector<ClipChannel> channels;
+    std::optional<double> stroke_s;         // the clip's apex from its extras.stroke_s, when the author gave one
     // Clips whose data sits in compressed buffer views (EXT_meshopt_compression) cannot be sampled.
     std::optional<std::string> unavailable_reason;
 };
@@ -64,6 +66,8 @@ struct Rig {
     // First node with that exact name, or -1.
     int find_node(const std::string& name) const;
     int find_clip(const std::string& name) const;
+    // The node's rest-pose transform in scene space (its chain of rest TRS from the root).
+    glm::mat4 rest_world_matrix(int node) const;
     // Nodes whose mesh has a morph target of that name, with the target's index.
     std::vector<std::pair<int, std::size_t>> morph_target_users(const std::string& target) const;
 };

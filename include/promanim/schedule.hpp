@@ -1,4 +1,6 @@
 // Scheduler stage (paper sections 4-5): what happens when, in seconds, before anything is baked.
+// A Schedule is the editable intermediate: `--schedule-out` writes it as JSON, `promanim bake
+// --schedule` bakes an edited one.
 #pragma once
 
 #include <cstdint>
@@ -7,6 +9,8 @@
 
 #include "promanim/analysis.hpp"
 #include "promanim/profile.hpp"
+
+#include <glm/gtc/quaternion.hpp>
 
 namespace promanim {
 
@@ -17,10 +21,60 @@ struct BlinkEvent {
     double open_s = 0.35;
 };
 
+// One clip of a character set (section 4), retimed so its stroke lands on a vowel peak.
+// Clip time tau = (t - start_s) * speed; the stroke is at clip time stroke_clip_s, i.e. at
+// start_s + stroke_clip_s / speed = stroke_s.
+struct ClipEvent {
+    std::string set;            // "head", "body", "arms", "legs"
+    std::string clip;           // the rig's clip name
+    double start_s = 0.0;
+    double stroke_s = 0.0;
+    double end_s = 0.0;
+    double speed = 1.0;         // > 1 plays faster (shorter)
+    double weight = 1.0;        // amplitude: 1 = as authored, scaled by activation when enabled
+    double blend_in_s = 0.2;
+    double blend_out_s = 0.2;
+    int vowel = -1;             // the vowel it is allocated to
+};
+
+// Eyebrow raise (section 5.1) or, with pitch-driven brows, a frown on falling pitch.
+struct BrowEvent {
+    double start_s = 0.0;
+    double peak_s = 0.0;     // fully raised
+    double release_s = 0.0;  // starts coming down
+    double end_s = 0.0;
+    double amount = 1.0;  // 0..1 of the controller's range
+    bool frown = false;
+};
+
+// Mouth shape overlaid on the jaw at a vowel (section 5.4).
+struct MouthEvent {
+    double start_s = 0.0;
+    double peak_s = 0.0;
+    double end_s = 0.0;
+    std::string shape = "U";  // "U" (the paper's schwa/U default) or a viseme: aa, E, I, O, U
+    double weight = 1.0;
+};
+
+// Gaze (section 5.3): from start_s the eyes move over shift_s to look yaw/pitch degrees away from
+// straight ahead (positive yaw = the character's left, positive pitch = up) and hold until the next shift.
+struct GazeShift {
+    double start_s = 0.0;
+    double shift_s = 0.08;
+    double yaw_deg = 0.0;
+    double pitch_deg = 0.0;
+    int point = -1;            // -1 = the root gaze point, -2 = an aversion, else index of gaze.points
+    double head_follow = 0.0;  // share of the eye rotation the head joins in with
+};
+
 struct Schedule {
     double duration_s = 0.0;
     Contour jaw_open;                // controller value 0..1 over time (section 5.4)
     std::vector<BlinkEvent> blinks;  // sorted by start, non-overlapping
+    std::vector<ClipEvent> clips;    // sorted by start; no overlap within a set
+    std::vector<BrowEvent> brows;
+    std::vector<MouthEvent> mouth;
+    std::vector<GazeShift> gaze;     // sorted by start
 };
 
 // Section 5.4: jaw openness from the RMS envelope, gated against the file's own level, smoothed
@@ -30,10 +84,32 @@ Contour schedule_jaw(const SpeechAnalysis& analysis, const LipSyncParams& params
 // Section 5.2: spontaneous blinks over [0, duration_s) with the chosen inter-blink interval model.
 std::vector<BlinkEvent> schedule_blinks(double duration_s, const BlinkParams& params, std::uint64_t seed);
 
-// Every behaviour the profile enables. `seed` is the run's seed (profile seed combined with --seed).
-Schedule schedule_behaviour(const SpeechAnalysis& analysis, const Profile& profile, std::uint64_t seed);
+// Section 4: clips of every character set on the vowels that call for them.
+std::vector<ClipEvent> schedule_gestures(const SpeechAnalysis& analysis, const Rig& rig, const GestureParams& params,
+                                         std::uint64_t seed);
+
+// Section 5.1, 5.3, 5.4.
+std::vector<BrowEvent> schedule_brows(const SpeechAnalysis& analysis, const BrowParams& params);
+std::vector<MouthEvent> schedule_mouth(const SpeechAnalysis& analysis, const MouthParams& params, bool have_visemes);
+std::vector<GazeShift> schedule_gaze(const SpeechAnalysis& analysis, const Rig& rig, const GazeParams& params,
+                                     std::uint64_t seed);
+
+// The rotation, in the character's frame, that turns a look straight ahead (`forward`, Y up) by yaw
+// degrees to the character's left and pitch degrees up.
+glm::quat gaze_rotation(double yaw_deg, double pitch_deg, glm::vec3 forward);
+
+// The viseme (aa, E, I, O, U) a vowel's formants call for, or "" when they are unknown.
+std::string vowel_viseme(const Vowel& vowel);
+
+// Every behaviour the profile enables and the rig can show. `seed` is the run's seed.
+Schedule schedule_behaviour(const SpeechAnalysis& analysis, const Rig& rig, const Profile& profile, std::uint64_t seed);
 
 // Invariant check (ozz's Validate()): returns one line per violation, empty when the schedule is sound.
 std::vector<std::string> validate(const Schedule& schedule);
+
+// Versioned JSON form (docs/schedule.md). read_schedule throws Error(Profile) naming the file and the
+// JSON path of a problem.
+std::string schedule_to_json(const Schedule& schedule);
+Schedule schedule_from_json(const std::string& text, const std::string& source_name);
 
 }  // namespace promanim

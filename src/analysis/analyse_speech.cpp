@@ -25,6 +25,7 @@ AnalysisParams paper_analysis_params() {
     p.prominence.duration_k = 1.0;
     p.prominence.robust = false;  // "deviation from the mean"
     p.prominence.pitch_detrend = false;
+    p.prominence.combined = false;  // the per-feature count of section 2.1
     return p;
 }
 
@@ -39,20 +40,35 @@ SpeechAnalysis analyse_speech(const Audio& audio, const AnalysisParams& params) 
         return out;
     }
     const double rate = audio.sample_rate_hz;
-    const int d1 = std::max(1, static_cast<int>(std::floor(rate / std::max(1000, params.pitch.analysis_rate_hz))));
+    // ~8 kHz for the formants (F2 < 3 kHz), then ~4 kHz (3.5x the band's upper edge) for the vowel
+    // band; the pitch tracker takes whichever of the two matches pitch.analysis_rate_hz (else its own).
+    const int d1 = std::max(1, static_cast<int>(std::floor(rate / std::max(1000, params.formants.analysis_rate_hz))));
     const std::vector<float> x1 = decimate(audio.samples, d1);
     const double rate1 = rate / d1;
     // The vowel band needs about 3.5x its upper edge (decimation filter transition included).
     const double band_top = params.filter.high_hz + 0.5 * params.filter.smoothing_hz;
     const int d2 = std::max(1, static_cast<int>(std::floor(rate1 / (3.5 * band_top))));
     const double rate2 = rate1 / d2;
-    const std::vector<float> band = vowel_band_filter(d2 > 1 ? decimate(x1, d2) : x1, rate2, params.filter);
+    const std::vector<float> x2 = d2 > 1 ? decimate(x1, d2) : std::vector<float>{};
+    const std::vector<float>& low = d2 > 1 ? x2 : x1;
+    const std::vector<float> band = vowel_band_filter(low, rate2, params.filter);
 
     out.intensity_db = gaussian_intensity_db(band, rate2, params.intensity);
-    PitchTrack pitch = track_pitch(x1, rate1, params.pitch);
+    PitchTrack pitch;
+    const double want = std::max(1000, params.pitch.analysis_rate_hz);
+    if (want <= rate2 * 1.05) {
+        pitch = track_pitch(low, rate2, params.pitch);
+    } else if (want <= rate1 * 1.05) {
+        const int dp = std::max(1, static_cast<int>(std::floor(rate1 / want)));
+        pitch = dp > 1 ? track_pitch(decimate(x1, dp), rate1 / dp, params.pitch) : track_pitch(x1, rate1, params.pitch);
+    } else {
+        const int dp = std::max(1, static_cast<int>(std::floor(rate / want)));
+        pitch = track_pitch(decimate(audio.samples, dp), rate / dp, params.pitch);
+    }
     out.vowels = detect_vowels(out.intensity_db, pitch, params.vowels);
     tag_vowels(out.vowels, out.intensity_db, pitch);
     measure_voice_quality(out.vowels, audio.samples, rate, pitch, params.voice);
+    measure_formants(out.vowels, x1, rate1, params.formants);
     tag_emotion(out.vowels);
     tag_prominence(out.vowels, params.prominence);
     group_vowels(out, params.groups);

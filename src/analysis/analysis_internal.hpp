@@ -6,6 +6,13 @@
 
 #include "promanim/analysis.hpp"
 
+namespace promanim {
+// vowel_class boundaries (docs/analysis.md "Formants").
+inline constexpr double kVowelOpenF1Hz = 620.0;   // F1 at or above: open "aa"
+inline constexpr double kVowelCloseF1Hz = 460.0;  // F1 below: close "I"/"U"
+inline constexpr double kVowelFrontF2Hz = 1500.0; // F2 at or above: front "I"/"E"
+}  // namespace promanim
+
 namespace promanim::analysis {
 
 // --- dsp.cpp: shared signal helpers
@@ -52,6 +59,9 @@ void tag_emotion(std::vector<Vowel>& vowels);
 
 // --- tag_prominence.cpp: the promoter (levels 0..3).
 void tag_prominence(std::vector<Vowel>& vowels, const ProminenceParams& p);
+
+// --- formants.cpp: F1/F2 by LPC at each vowel's peak (x at the pitch-analysis rate).
+void measure_formants(std::vector<Vowel>& vowels, const std::vector<float>& x, double rate, const FormantParams& p);
 
 // --- group_vowels.cpp (section 2.2): tone units and locution groups.
 void group_vowels(SpeechAnalysis& analysis, const GroupParams& p);

@@ -32,8 +32,19 @@ std::vector<float> decimate(const std::vector<float>& x, int factor) {
         const std::ptrdiff_t c = static_cast<std::ptrdiff_t>(o) * factor;
         float acc = 0.0f;
         if (c - half >= 0 && c + half < n) {
-            const float* px = x.data() + (c - half);
-            for (std::size_t k = 0; k < h.size(); ++k) acc += h[k] * px[k];
+            // Symmetric taps, four independent partial sums (the hot loop of the whole stage).
+            const float* px = x.data() + c;
+            const float* hc = h.data() + half;
+            float a0 = hc[0] * px[0], a1 = 0.0f, a2 = 0.0f, a3 = 0.0f;
+            int k = 1;
+            for (; k + 3 <= half; k += 4) {
+                a0 += hc[k] * (px[k] + px[-k]);
+                a1 += hc[k + 1] * (px[k + 1] + px[-k - 1]);
+                a2 += hc[k + 2] * (px[k + 2] + px[-k - 2]);
+                a3 += hc[k + 3] * (px[k + 3] + px[-k - 3]);
+            }
+            for (; k <= half; ++k) a0 += hc[k] * (px[k] + px[-k]);
+            acc = (a0 + a1) + (a2 + a3);
         } else {
             for (int k = -half; k <= half; ++k) {
                 const std::ptrdiff_t i = c + k;

@@ -58,6 +58,8 @@ std::string to_json(const SpeechAnalysis& a, const std::string& name) {
           << ", \"jitter\": " << opt(v.jitter_local, 5) << ", \"shimmer\": " << opt(v.shimmer_local, 5)
           << ", \"hnr_db\": " << opt(v.hnr_db, 2) << ", \"activation\": " << num(v.activation, 3)
           << ", \"evaluation\": " << num(v.evaluation, 3) << ", \"prominence\": " << v.prominence
+          << ", \"prominence_score\": " << num(v.prominence_score, 3) << ", \"f1_hz\": " << opt(v.f1_hz, 1)
+          << ", \"f2_hz\": " << opt(v.f2_hz, 1) << ", \"vowel_class\": " << quoted(vowel_class(v))
           << ", \"tone_unit\": " << v.tone_unit << ", \"locution_group\": " << v.locution_group
           << ",\n     \"f0_contour\": " << contour_json(v.f0_contour, 2, true)
           << ",\n     \"intensity_contour\": " << contour_json(v.intensity_contour, 2, false) << "}";
@@ -84,7 +86,8 @@ std::string to_json(const SpeechAnalysis& a, const std::string& name) {
 std::string to_csv(const SpeechAnalysis& a) {
     std::ostringstream o;
     o << "index,onset,offset,peak,duration,f0_hz,f0_min_hz,f0_max_hz,f0_slope_st_per_s,intensity_db,"
-         "intensity_mean_db,jitter,shimmer,hnr_db,activation,evaluation,prominence,tone_unit,locution_group\n";
+         "intensity_mean_db,jitter,shimmer,hnr_db,activation,evaluation,prominence,tone_unit,locution_group,"
+         "prominence_score,f1_hz,f2_hz,vowel_class\n";
     for (std::size_t i = 0; i < a.vowels.size(); ++i) {
         const Vowel& v = a.vowels[i];
         o << i << ',' << num(v.onset_s, 4) << ',' << num(v.offset_s, 4) << ',' << num(v.peak_s, 4) << ','
@@ -92,7 +95,8 @@ std::string to_csv(const SpeechAnalysis& a) {
           << opt(v.f0_max_hz, 2, "") << ',' << opt(v.f0_slope_st_per_s, 2, "") << ',' << num(v.intensity_db, 2) << ','
           << num(v.intensity_mean_db, 2) << ',' << opt(v.jitter_local, 5, "") << ',' << opt(v.shimmer_local, 5, "") << ','
           << opt(v.hnr_db, 2, "") << ',' << num(v.activation, 3) << ',' << num(v.evaluation, 3) << ','
-          << v.prominence << ',' << v.tone_unit << ',' << v.locution_group << '\n';
+          << v.prominence << ',' << v.tone_unit << ',' << v.locution_group << ',' << num(v.prominence_score, 3) << ','
+          << opt(v.f1_hz, 1, "") << ',' << opt(v.f2_hz, 1, "") << ',' << vowel_class(v) << '\n';
     }
     return o.str();
 }

@@ -7,11 +7,75 @@
 //    (pitch falls through a sentence, so late accents are lower than early unaccented vowels).
 //  - a feature without spread (one vowel, or all equal) promotes nothing; unvoiced vowels get no pitch
 //    promotion; "above" is strict, so a value equal to the threshold does not promote.
+// Combined promoter (p.combined, the default): the same family on better features. Per vowel,
+//   I = peak dB minus the mean peak dB of its context_vowels neighbours each side (local contrast),
+//   M = mean dB over the vowel, D = log duration minus its neighbours' mean, P = F0 max (st) minus
+//   its pitch_context_vowels neighbours' mean (voiced neighbours only), H = HNR dB;
+// each becomes a robust z-score against the utterance (a missing value - unvoiced, no HNR, no
+// neighbours - is 0, i.e. "at the centre"), the score is sum(w z) / sum(w), and each of level1_k <
+// level2_k < level3_k it exceeds (strictly) promotes one level. Ties: equal scores get equal levels.
+#include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "analysis/analysis_internal.hpp"
 
 namespace promanim::analysis {
+
+namespace {
+// x[i] minus the mean of the present x[j], 0 < |j - i| <= half; x[i] itself when half is 0; empty when
+// x[i] is empty, 0 when it has no present neighbour.
+std::vector<std::optional<double>> local_contrast(const std::vector<std::optional<double>>& x, int half) {
+    std::vector<std::optional<double>> out(x.size());
+    const auto n = static_cast<std::ptrdiff_t>(x.size());
+    for (std::ptrdiff_t i = 0; i < n; ++i) {
+        if (!x[i]) continue;
+        if (half <= 0) { out[i] = x[i]; continue; }
+        double s = 0.0;
+        int c = 0;
+        for (std::ptrdiff_t j = std::max<std::ptrdiff_t>(0, i - half); j <= std::min(n - 1, i + half); ++j)
+            if (j != i && x[j]) s += *x[j], ++c;
+        out[i] = c > 0 ? *x[i] - s / c : 0.0;
+    }
+    return out;
+}
+
+// Robust z-scores (median, 1.4826 MAD, SD when MAD is 0); missing values and no spread give 0.
+std::vector<double> robust_z(const std::vector<std::optional<double>>& x) {
+    std::vector<double> present;
+    for (const auto& v : x) if (v) present.push_back(*v);
+    const Spread s = spread_of(present, true);
+    std::vector<double> z(x.size(), 0.0);
+    for (std::size_t i = 0; i < x.size(); ++i)
+        if (x[i] && s.deviation > 0.0) z[i] = (*x[i] - s.centre) / s.deviation;
+    return z;
+}
+
+void tag_prominence_combined(std::vector<Vowel>& vs, const ProminenceParams& p) {
+    const std::size_t n = vs.size();
+    std::vector<std::optional<double>> peak(n), mean(n), dur(n), pitch(n), hnr(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        peak[i] = vs[i].intensity_db;
+        mean[i] = vs[i].intensity_mean_db;
+        dur[i] = std::log(std::max(1e-3, vs[i].duration_s()));
+        if (vs[i].f0_max_hz && *vs[i].f0_max_hz > 0.0) pitch[i] = 12.0 * std::log2(*vs[i].f0_max_hz / 100.0);
+        hnr[i] = vs[i].hnr_db;
+    }
+    const std::vector<double> zi = robust_z(local_contrast(peak, p.context_vowels));
+    const std::vector<double> zm = robust_z(mean);
+    const std::vector<double> zd = robust_z(local_contrast(dur, p.context_vowels));
+    const std::vector<double> zp = robust_z(local_contrast(pitch, p.pitch_context_vowels));
+    const std::vector<double> zh = robust_z(hnr);
+    const double wsum = p.intensity_weight + p.intensity_mean_weight + p.duration_weight + p.pitch_weight + p.voice_weight;
+    for (std::size_t i = 0; i < n; ++i) {
+        const double s = wsum > 0.0 ? (p.intensity_weight * zi[i] + p.intensity_mean_weight * zm[i] + p.duration_weight * zd[i] +
+                                       p.pitch_weight * zp[i] + p.voice_weight * zh[i]) / wsum
+                                    : 0.0;
+        vs[i].prominence_score = s;
+        vs[i].prominence = (s > p.level1_k ? 1 : 0) + (s > p.level2_k ? 1 : 0) + (s > p.level3_k ? 1 : 0);
+    }
+}
+}  // namespace
 
 void tag_prominence(std::vector<Vowel>& vs, const ProminenceParams& p) {
     const std::size_t n = vs.size();
@@ -32,6 +96,10 @@ void tag_prominence(std::vector<Vowel>& vs, const ProminenceParams& p) {
             for (std::size_t i = 0; i < n; ++i)
                 if (voiced[i]) pitch[i] -= icpt + slope * vs[i].peak_s;
         }
+    }
+    if (p.combined) {
+        tag_prominence_combined(vs, p);
+        return;
     }
     std::vector<double> pv, iv, dv;
     for (std::size_t i = 0; i < n; ++i) {

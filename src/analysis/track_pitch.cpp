@@ -93,7 +93,9 @@ PitchTrack track_pitch(const std::vector<float>& x, double rate, const PitchPara
         const double rel = global_peak > 0.0 ? local_peak / global_peak : 0.0;
         c[0].strength = static_cast<float>(p.voicing_threshold + std::max(0.0, 2.0 - rel / unvoiced_scale));
         int count = 1;
-        if (local_peak > 0.0 && rel > 0.0) {
+        // Below half the silence level the unvoiced candidate outscores any voiced one by more than two
+        // voiced/unvoiced transitions, so the path never takes a voiced candidate there: skip the work.
+        if (local_peak > 0.0 && rel > 0.5 * unvoiced_scale) {
             std::fill(buf.begin(), buf.end(), 0.0f);
             for (std::ptrdiff_t i = 0; i < win_len; ++i) buf[i] = seg[i] * window[i];
             autocorrelate(ac);

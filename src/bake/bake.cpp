@@ -1,11 +1,14 @@
-// Bakes the schedule onto integer frames. Each controller's 0..1 value is mapped onto its bounds
-// (section 3) and written into per-node channels; several controllers may share a channel (the jaw
-// and both blinks on one face mesh write one weights channel, as glTF has one per node).
+// Bakes the schedule onto integer frames. Layers, in order: the character sets' clips (body, legs,
+// arms, head; each within its mask, cross-faded with the rest pose or the previous clip), then the
+// procedural face channels on top (gaze on eye joints and head, the jaw node, blinks, brows, mouth).
+// Rotations compose as deltas from the rest pose, translations add as offsets, morph weights add;
+// several controllers may share a channel (glTF has one weights channel per node).
 #include "promanim/bake.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <set>
 
 #include <glm/gtc/quaternion.hpp>
 
@@ -13,45 +16,50 @@ namespace promanim {
 
 namespace {
 
+double smoothstep(double x) {
+    x = std::clamp(x, 0.0, 1.0);
+    return x * x * (3.0 - 2.0 * x);
+}
+
 // Lids close with an ease-in-out over close_s and reopen over open_s (fast close, slow open).
 double blink_closure(const std::vector<BlinkEvent>& blinks, double t) {
-    // Blinks are sorted and disjoint: find the one that started last at or before t.
     auto it = std::upper_bound(blinks.begin(), blinks.end(), t,
                                [](double time, const BlinkEvent& b) { return time < b.start_s; });
     if (it == blinks.begin()) return 0.0;
     const BlinkEvent& b = *(it - 1);
     const double local = t - b.start_s;
-    auto smooth = [](double x) { return x * x * (3.0 - 2.0 * x); };
-    if (local < b.close_s) return smooth(local / b.close_s);
-    if (local < b.close_s + b.open_s) return smooth(1.0 - (local - b.close_s) / b.open_s);
+    if (local < b.close_s) return smoothstep(local / b.close_s);
+    if (local < b.close_s + b.open_s) return smoothstep(1.0 - (local - b.close_s) / b.open_s);
     return 0.0;
 }
 
-// Dense per-frame channels, keyed by (node, path) so output order is stable.
+// Dense per-frame channels, keyed by node so output order is stable.
 class ChannelSet {
 public:
     ChannelSet(const Rig& rig, std::int32_t frames) : rig_(rig), frames_(frames) {}
 
+    std::int32_t frames() const { return frames_; }
+
     std::vector<float>& weights(int node) {
-        auto [it, inserted] = channels_.try_emplace({node, TrackPath::Weights});
+        auto [it, inserted] = weights_.try_emplace(node);
         if (inserted) {
             const RigMesh& mesh = rig_.meshes[static_cast<std::size_t>(rig_.nodes[node].mesh)];
-            it->second.components = mesh.target_count;
-            it->second.values.resize(static_cast<std::size_t>(frames_) * mesh.target_count);
+            it->second.resize(static_cast<std::size_t>(frames_) * mesh.target_count);
             for (std::int32_t f = 0; f < frames_; ++f)
                 std::copy(mesh.default_weights.begin(), mesh.default_weights.end(),
-                          it->second.values.begin() + static_cast<std::ptrdiff_t>(f) * mesh.target_count);
+                          it->second.begin() + static_cast<std::ptrdiff_t>(f) * mesh.target_count);
         }
-        return it->second.values;
+        return it->second;
     }
 
-    // Per-frame delta rotations about local axes, composed onto the rest rotation at the end.
+    // Per-frame rotations relative to the rest pose, in the node's local frame: final = rest * delta.
     std::vector<glm::quat>& rotation(int node) {
         auto [it, inserted] = rotations_.try_emplace(node);
         if (inserted) it->second.assign(static_cast<std::size_t>(frames_), glm::quat(1.0f, 0.0f, 0.0f, 0.0f));
         return it->second;
     }
 
+    // Per-frame offsets from the rest translation, in the parent's frame: final = rest + offset.
     std::vector<glm::vec3>& translation(int node) {
         auto [it, inserted] = translations_.try_emplace(node);
         if (inserted) it->second.assign(static_cast<std::size_t>(frames_), glm::vec3(0.0f));
@@ -62,84 +70,276 @@ public:
         Tracks out;
         out.fps = fps;
         out.last_frame = frames_ - 1;
-        for (auto& [node, deltas] : translations_) {
-            Dense& d = channels_[{node, TrackPath::Translation}];
-            d.components = 3;
-            const RigNode& n = rig_.nodes[node];
-            for (const glm::vec3& delta : deltas) {
-                const glm::vec3 t = n.translation + n.rotation * delta;
-                d.values.insert(d.values.end(), {t.x, t.y, t.z});
+        std::set<int> nodes;
+        for (const auto& [n, v] : translations_) nodes.insert(n);
+        for (const auto& [n, v] : rotations_) nodes.insert(n);
+        for (const auto& [n, v] : weights_) nodes.insert(n);
+        auto track = [this](int node, TrackPath path, std::size_t components, std::vector<float> values) {
+            Track t;
+            t.node = node;
+            t.path = path;
+            t.components = components;
+            t.frames.resize(static_cast<std::size_t>(frames_));
+            for (std::int32_t f = 0; f < frames_; ++f) t.frames[static_cast<std::size_t>(f)] = f;
+            t.values = std::move(values);
+            return t;
+        };
+        for (int node : nodes) {
+            const RigNode& n = rig_.nodes[static_cast<std::size_t>(node)];
+            if (auto it = translations_.find(node); it != translations_.end()) {
+                std::vector<float> v;
+                v.reserve(3 * it->second.size());
+                for (const glm::vec3& offset : it->second) {
+                    const glm::vec3 t = n.translation + offset;
+                    v.insert(v.end(), {t.x, t.y, t.z});
+                }
+                out.tracks.push_back(track(node, TrackPath::Translation, 3, std::move(v)));
             }
-        }
-        for (auto& [node, deltas] : rotations_) {
-            Dense& d = channels_[{node, TrackPath::Rotation}];
-            d.components = 4;
-            glm::quat previous = rig_.nodes[node].rotation;
-            for (const glm::quat& delta : deltas) {
-                glm::quat q = glm::normalize(rig_.nodes[node].rotation * delta);
-                if (glm::dot(q, previous) < 0.0f) q = -q;  // glTF slerps the short way only if signs agree
-                previous = q;
-                d.values.insert(d.values.end(), {q.x, q.y, q.z, q.w});
+            if (auto it = rotations_.find(node); it != rotations_.end()) {
+                std::vector<float> v;
+                v.reserve(4 * it->second.size());
+                glm::quat previous = n.rotation;
+                for (const glm::quat& delta : it->second) {
+                    glm::quat q = glm::normalize(n.rotation * delta);
+                    if (glm::dot(q, previous) < 0.0f) q = -q;  // no sign flips between keys
+                    previous = q;
+                    v.insert(v.end(), {q.x, q.y, q.z, q.w});
+                }
+                out.tracks.push_back(track(node, TrackPath::Rotation, 4, std::move(v)));
             }
-        }
-        for (auto& [key, dense] : channels_) {
-            Track track;
-            track.node = key.first;
-            track.path = key.second;
-            track.components = dense.components;
-            track.frames.resize(static_cast<std::size_t>(frames_));
-            for (std::int32_t f = 0; f < frames_; ++f) track.frames[static_cast<std::size_t>(f)] = f;
-            track.values = std::move(dense.values);
-            if (track.path == TrackPath::Weights)
-                for (float& v : track.values) v = std::clamp(v, 0.0f, 1.0f);
-            out.tracks.push_back(std::move(track));
+            if (auto it = weights_.find(node); it != weights_.end()) {
+                for (float& w : it->second) w = std::clamp(w, 0.0f, 1.0f);
+                const std::size_t targets = rig_.meshes[static_cast<std::size_t>(n.mesh)].target_count;
+                out.tracks.push_back(track(node, TrackPath::Weights, targets, std::move(it->second)));
+            }
         }
         return out;
     }
 
 private:
-    struct Dense {
-        std::size_t components = 0;
-        std::vector<float> values;
-    };
     const Rig& rig_;
     std::int32_t frames_;
-    std::map<std::pair<int, TrackPath>, Dense> channels_;
+    std::map<int, std::vector<float>> weights_;
     std::map<int, std::vector<glm::quat>> rotations_;
     std::map<int, std::vector<glm::vec3>> translations_;
 };
 
-// Writes value(frame) in 0..1 through one controller.
+// Adds value(frame) in 0..1 through every controller of a role, over frames [first, last].
 template <typename ValueAt>
-void drive(ChannelSet& channels, const Rig& rig, const Controller& c, std::int32_t frames, ValueAt value_at) {
-    auto amount = [&c](double v) { return c.min + (c.max - c.min) * v; };
-    switch (c.kind) {
-    case Controller::Kind::None: return;
-    case Controller::Kind::Morph:
-        for (auto [node, target] : rig.morph_target_users(c.target)) {
-            std::vector<float>& w = channels.weights(node);
-            const std::size_t stride = rig.meshes[static_cast<std::size_t>(rig.nodes[node].mesh)].target_count;
-            for (std::int32_t f = 0; f < frames; ++f) {
-                float& slot = w[static_cast<std::size_t>(f) * stride + target];
-                slot = static_cast<float>(slot + amount(value_at(f)));
+void drive(ChannelSet& channels, const Rig& rig, const ControllerList& list, std::int32_t first, std::int32_t last,
+           ValueAt value_at) {
+    first = std::max<std::int32_t>(first, 0);
+    last = std::min<std::int32_t>(last, channels.frames() - 1);
+    for (const Controller& c : list) {
+        auto amount = [&c](double v) { return c.min + (c.max - c.min) * v; };
+        switch (c.kind) {
+        case Controller::Kind::None: break;
+        case Controller::Kind::Morph:
+            for (auto [node, target] : rig.morph_target_users(c.target)) {
+                std::vector<float>& w = channels.weights(node);
+                const std::size_t stride = rig.meshes[static_cast<std::size_t>(rig.nodes[node].mesh)].target_count;
+                for (std::int32_t f = first; f <= last; ++f) {
+                    const double v = value_at(f);
+                    // A controller at rest adds its min; skip exact zeros so overlapping events do not
+                    // add the resting offset twice.
+                    if (v == 0.0 && c.min == 0.0) continue;
+                    w[static_cast<std::size_t>(f) * stride + target] += static_cast<float>(amount(v));
+                }
+            }
+            break;
+        case Controller::Kind::NodeRotation: {
+            std::vector<glm::quat>& r = channels.rotation(rig.find_node(c.target));
+            for (std::int32_t f = first; f <= last; ++f) {
+                const auto angle = static_cast<float>(glm::radians(amount(value_at(f))));
+                r[static_cast<std::size_t>(f)] = r[static_cast<std::size_t>(f)] * glm::angleAxis(angle, c.axis);
+            }
+            break;
+        }
+        case Controller::Kind::NodeTranslation: {
+            const int node = rig.find_node(c.target);
+            const glm::quat rest = rig.nodes[static_cast<std::size_t>(node)].rotation;
+            std::vector<glm::vec3>& t = channels.translation(node);
+            for (std::int32_t f = first; f <= last; ++f)
+                t[static_cast<std::size_t>(f)] += rest * c.axis * static_cast<float>(amount(value_at(f)));
+            break;
+        }
+        }
+    }
+}
+
+// ---- Clips ----
+
+struct ClipSampler {
+    // Value of a channel at clip time tau (clamped to the clip's keys).
+    static void sample(const ClipChannel& ch, double tau, float* out) {
+        const std::size_t n = ch.components;
+        if (ch.times.empty()) return;
+        auto it = std::upper_bound(ch.times.begin(), ch.times.end(), static_cast<float>(tau));
+        if (it == ch.times.begin()) {
+            std::copy_n(ch.values.begin(), n, out);
+            return;
+        }
+        const std::size_t k = static_cast<std::size_t>(it - ch.times.begin()) - 1;
+        if (k + 1 >= ch.times.size() || ch.step) {
+            std::copy_n(ch.values.begin() + static_cast<std::ptrdiff_t>(k * n), n, out);
+            return;
+        }
+        const double span = ch.times[k + 1] - ch.times[k];
+        const auto u = static_cast<float>(span > 0 ? (tau - ch.times[k]) / span : 0.0);
+        const float* a = &ch.values[k * n];
+        const float* b = &ch.values[(k + 1) * n];
+        if (ch.path == TrackPath::Rotation) {
+            const glm::quat q = glm::slerp(glm::quat(a[3], a[0], a[1], a[2]), glm::quat(b[3], b[0], b[1], b[2]), u);
+            out[0] = q.x;
+            out[1] = q.y;
+            out[2] = q.z;
+            out[3] = q.w;
+        } else {
+            for (std::size_t c = 0; c < n; ++c) out[c] = a[c] + (b[c] - a[c]) * u;
+        }
+    }
+};
+
+// Scales a rotation delta's angle (amplitude above 1 exaggerates the authored motion).
+glm::quat scale_rotation(const glm::quat& delta, double weight) {
+    glm::quat d = delta.w < 0.0f ? -delta : delta;
+    const float angle = glm::angle(d);
+    if (angle < 1e-7f) return glm::quat(1.0f, 0.0f, 0.0f, 0.0f);
+    return glm::angleAxis(static_cast<float>(angle * weight), glm::axis(d));
+}
+
+std::vector<int> mask_of(const ClipSetParams& set, const Rig& rig) {
+    std::set<int> nodes;
+    if (!set.nodes.empty()) {
+        for (const std::string& n : set.nodes)
+            if (const int i = rig.find_node(n); i >= 0) nodes.insert(i);
+    } else {
+        for (const std::string& name : set.clips)
+            if (const int c = rig.find_clip(name); c >= 0)
+                for (const ClipChannel& ch : rig.clips[static_cast<std::size_t>(c)].channels) nodes.insert(ch.node);
+    }
+    return {nodes.begin(), nodes.end()};
+}
+
+void bake_clip_set(ChannelSet& channels, const Rig& rig, const std::vector<const ClipEvent*>& events,
+                   const std::vector<int>& mask, double fps) {
+    if (events.empty() || mask.empty()) return;
+    const std::set<int> in_mask(mask.begin(), mask.end());
+    // Per node in the mask: the running delta, cross-faded from event to event.
+    std::map<int, std::vector<glm::quat>> rot;
+    std::map<int, std::vector<glm::vec3>> trans;
+    for (const ClipEvent* e : events) {
+        const RigClip& clip = rig.clips[static_cast<std::size_t>(rig.find_clip(e->clip))];
+        const auto first = static_cast<std::int32_t>(std::ceil(e->start_s * fps - 1e-9));
+        const auto last = std::min<std::int32_t>(static_cast<std::int32_t>(std::floor(e->end_s * fps + 1e-9)),
+                                                 channels.frames() - 1);
+        for (const ClipChannel& ch : clip.channels) {
+            if (!in_mask.count(ch.node)) continue;  // a head clip never moves the arms
+            if (ch.path != TrackPath::Rotation && ch.path != TrackPath::Translation) continue;
+            const RigNode& node = rig.nodes[static_cast<std::size_t>(ch.node)];
+            const glm::quat rest_inverse = glm::inverse(node.rotation);
+            for (std::int32_t f = std::max(first, 0); f <= last; ++f) {
+                const double t = f / fps;
+                const double fade = std::min(e->blend_in_s > 0 ? smoothstep((t - e->start_s) / e->blend_in_s) : 1.0,
+                                             e->blend_out_s > 0 ? smoothstep((e->end_s - t) / e->blend_out_s) : 1.0);
+                float v[4];
+                ClipSampler::sample(ch, (t - e->start_s) * e->speed, v);
+                if (ch.path == TrackPath::Rotation) {
+                    auto& r = rot.try_emplace(ch.node, std::vector<glm::quat>(static_cast<std::size_t>(channels.frames()),
+                                                                              glm::quat(1, 0, 0, 0)))
+                                  .first->second;
+                    const glm::quat delta = scale_rotation(rest_inverse * glm::quat(v[3], v[0], v[1], v[2]), e->weight);
+                    r[static_cast<std::size_t>(f)] = glm::slerp(r[static_cast<std::size_t>(f)], delta, static_cast<float>(fade));
+                } else {
+                    auto& tr = trans.try_emplace(ch.node, std::vector<glm::vec3>(static_cast<std::size_t>(channels.frames()),
+                                                                                 glm::vec3(0.0f)))
+                                   .first->second;
+                    const glm::vec3 offset = (glm::vec3(v[0], v[1], v[2]) - node.translation) * static_cast<float>(e->weight);
+                    tr[static_cast<std::size_t>(f)] += (offset - tr[static_cast<std::size_t>(f)]) * static_cast<float>(fade);
+                }
             }
         }
-        return;
-    case Controller::Kind::NodeRotation: {
-        std::vector<glm::quat>& r = channels.rotation(rig.find_node(c.target));
-        for (std::int32_t f = 0; f < frames; ++f) {
-            const auto angle = static_cast<float>(glm::radians(amount(value_at(f))));
-            r[static_cast<std::size_t>(f)] = r[static_cast<std::size_t>(f)] * glm::angleAxis(angle, c.axis);
+    }
+    for (auto& [node, deltas] : rot) {
+        std::vector<glm::quat>& out = channels.rotation(node);
+        for (std::size_t f = 0; f < deltas.size(); ++f) out[f] = out[f] * deltas[f];
+    }
+    for (auto& [node, offsets] : trans) {
+        std::vector<glm::vec3>& out = channels.translation(node);
+        for (std::size_t f = 0; f < offsets.size(); ++f) out[f] += offsets[f];
+    }
+}
+
+// ---- Face ----
+
+std::int32_t frame_at_or_after(double t, double fps) { return static_cast<std::int32_t>(std::ceil(t * fps - 1e-9)); }
+std::int32_t frame_at_or_before(double t, double fps) { return static_cast<std::int32_t>(std::floor(t * fps + 1e-9)); }
+
+// Shape envelope of an event: eases up to the peak, holds to release, eases down to the end.
+double bump(double t, double start, double peak, double release, double end) {
+    if (t <= start || t >= end) return 0.0;
+    if (t < peak) return smoothstep((t - start) / (peak - start));
+    if (t <= release) return 1.0;
+    return smoothstep((end - t) / (end - release));
+}
+
+void bake_gaze(ChannelSet& channels, const Rig& rig, const Profile& profile, const std::vector<GazeShift>& gaze,
+               double fps) {
+    if (gaze.empty()) return;
+    const std::int32_t frames = channels.frames();
+    std::vector<double> yaw(static_cast<std::size_t>(frames)), pitch(yaw.size()), follow(yaw.size());
+    std::size_t k = 0;
+    double from_yaw = 0, from_pitch = 0, from_follow = 0;
+    for (std::int32_t f = 0; f < frames; ++f) {
+        const double t = f / fps;
+        while (k + 1 < gaze.size() && gaze[k + 1].start_s <= t) {
+            // The eyes leave from wherever the previous shift had brought them.
+            const GazeShift& s = gaze[k];
+            const double u = smoothstep((gaze[k + 1].start_s - s.start_s) / s.shift_s);
+            from_yaw += (s.yaw_deg - from_yaw) * u;
+            from_pitch += (s.pitch_deg - from_pitch) * u;
+            from_follow += (s.head_follow - from_follow) * u;
+            ++k;
         }
-        return;
+        const GazeShift& s = gaze[k];
+        const double u = t < s.start_s ? 0.0 : smoothstep((t - s.start_s) / s.shift_s);
+        yaw[static_cast<std::size_t>(f)] = from_yaw + (s.yaw_deg - from_yaw) * u;
+        pitch[static_cast<std::size_t>(f)] = from_pitch + (s.pitch_deg - from_pitch) * u;
+        follow[static_cast<std::size_t>(f)] = from_follow + (s.head_follow - from_follow) * u;
     }
-    case Controller::Kind::NodeTranslation: {
-        std::vector<glm::vec3>& t = channels.translation(rig.find_node(c.target));
-        for (std::int32_t f = 0; f < frames; ++f)
-            t[static_cast<std::size_t>(f)] += c.axis * static_cast<float>(amount(value_at(f)));
-        return;
+    const GazeParams& p = profile.gaze;
+    auto local_delta = [&](int node, double y, double pi) {
+        // A world-frame turn expressed in the node's local frame (rest pose).
+        const glm::quat world_rest = glm::quat_cast(rig.rest_world_matrix(node));
+        return glm::inverse(world_rest) * gaze_rotation(y, pi, p.forward) * world_rest;
+    };
+    const int head = p.head_node.empty() ? -1 : rig.find_node(p.head_node);
+    for (std::int32_t f = 0; f < frames; ++f) {
+        const auto i = static_cast<std::size_t>(f);
+        const double h = head >= 0 ? follow[i] : 0.0;
+        if (head >= 0 && h > 0.0) channels.rotation(head)[i] *= local_delta(head, yaw[i] * h, pitch[i] * h);
+        for (const std::string& eye : p.eyes) {
+            const int n = rig.find_node(eye);
+            channels.rotation(n)[i] *= local_delta(n, yaw[i] * (1.0 - h), pitch[i] * (1.0 - h));
+        }
     }
+    if (p.eyes.empty()) {
+        const Controllers& c = profile.controllers;
+        const double my = std::max(p.max_yaw_deg, 1e-6), mp = std::max(p.max_pitch_deg, 1e-6);
+        drive(channels, rig, c.look_left, 0, frames - 1, [&](std::int32_t f) { return std::clamp(yaw[f] / my, 0.0, 1.0); });
+        drive(channels, rig, c.look_right, 0, frames - 1, [&](std::int32_t f) { return std::clamp(-yaw[f] / my, 0.0, 1.0); });
+        drive(channels, rig, c.look_up, 0, frames - 1, [&](std::int32_t f) { return std::clamp(pitch[f] / mp, 0.0, 1.0); });
+        drive(channels, rig, c.look_down, 0, frames - 1, [&](std::int32_t f) { return std::clamp(-pitch[f] / mp, 0.0, 1.0); });
     }
+}
+
+const ControllerList* shape_controllers(const Controllers& c, const std::string& shape) {
+    if (shape == "aa") return &c.viseme_aa;
+    if (shape == "E") return &c.viseme_E;
+    if (shape == "I") return &c.viseme_I;
+    if (shape == "O") return &c.viseme_O;
+    // The paper's default: the schwa mapped to a simple U shape.
+    return driven(c.mouth_shape) ? &c.mouth_shape : &c.viseme_U;
 }
 
 }  // namespace
@@ -151,14 +351,42 @@ Tracks bake(const Schedule& schedule, const Rig& rig, const Profile& profile, do
     const std::int32_t frames = std::max<std::int32_t>(last, 1) + 1;
     auto time_of = [fps](std::int32_t f) { return static_cast<double>(f) / fps; };
     ChannelSet channels(rig, frames);
+    const Controllers& c = profile.controllers;
+
+    // Character sets, each within its mask; sets compose in a fixed order.
+    const std::pair<const char*, const ClipSetParams*> sets[] = {{"body", &profile.gestures.body},
+                                                                 {"legs", &profile.gestures.legs},
+                                                                 {"arms", &profile.gestures.arms},
+                                                                 {"head", &profile.gestures.head}};
+    for (const auto& [name, set] : sets) {
+        std::vector<const ClipEvent*> events;
+        for (const ClipEvent& e : schedule.clips)
+            if (e.set == name && rig.find_clip(e.clip) >= 0) events.push_back(&e);
+        bake_clip_set(channels, rig, events, mask_of(*set, rig), fps);
+    }
+
+    bake_gaze(channels, rig, profile, schedule.gaze, fps);
 
     if (!schedule.jaw_open.values.empty())
-        drive(channels, rig, profile.controllers.jaw, frames,
+        drive(channels, rig, c.jaw, 0, frames - 1,
               [&](std::int32_t f) { return static_cast<double>(schedule.jaw_open.sample(time_of(f))); });
     if (!schedule.blinks.empty()) {
         auto closure = [&](std::int32_t f) { return blink_closure(schedule.blinks, time_of(f)); };
-        drive(channels, rig, profile.controllers.blink_left, frames, closure);
-        drive(channels, rig, profile.controllers.blink_right, frames, closure);
+        drive(channels, rig, c.blink_left, 0, frames - 1, closure);
+        drive(channels, rig, c.blink_right, 0, frames - 1, closure);
+    }
+    for (const BrowEvent& b : schedule.brows) {
+        const ControllerList& list = b.frown ? c.brow_frown : c.brow_raise;
+        drive(channels, rig, list, frame_at_or_after(b.start_s, fps), frame_at_or_before(b.end_s, fps), [&](std::int32_t f) {
+            return b.amount * bump(time_of(f), b.start_s, b.peak_s, b.release_s, b.end_s);
+        });
+    }
+    // Mouth shapes: where two vowels' shapes overlap, each keeps its own envelope and the weights add,
+    // clamped to [0, 1] at the end.
+    for (const MouthEvent& m : schedule.mouth) {
+        drive(channels, rig, *shape_controllers(c, m.shape), frame_at_or_after(m.start_s, fps),
+              frame_at_or_before(m.end_s, fps),
+              [&](std::int32_t f) { return m.weight * bump(time_of(f), m.start_s, m.peak_s, m.peak_s, m.end_s); });
     }
     return channels.finish(fps);
 }

@@ -18,10 +18,24 @@ std::string format_seconds(double s) {
     return out.str();
 }
 
+void print_report(const std::string& output, const RunReport& report, bool quiet, bool verbose) {
+    if (quiet) return;
+    for (const std::string& w : report.warnings) std::cerr << "promanim: warning: " << w << "\n";
+    if (verbose) {
+        std::cerr << "promanim: keys " << report.keys_before << " baked, " << report.keys_after << " after reduction ("
+                  << report.channels << " channels, fps " << report.fps << ", seed " << report.seed << ")\n";
+        for (const auto& [stage, seconds] : report.stage_seconds)
+            std::cerr << "promanim:   " << stage << ": " << format_seconds(seconds) << " s\n";
+    }
+    std::cout << "wrote " << output << " (" << format_seconds(report.audio_s) << " s, " << report.vowels << " vowels, "
+              << report.clips << " clips, " << report.blinks << " blinks, " << report.channels << " channels, "
+              << report.keys_after << " keys)\n";
+}
+
 namespace {
 
 struct AnimateOptions {
-    std::string audio, rig, profile, output, buffers = "sidecar";
+    std::string audio, rig, profile, output, buffers = "sidecar", tags_out, schedule_out;
     double fps = 0.0;
     std::uint64_t seed = 0;
     double max_audio = 0.0;
@@ -54,19 +68,10 @@ int animate(const AnimateOptions& o) {
     if (o.seed_opt->count()) request.seed = o.seed;
     if (o.max_audio_opt->count()) request.max_audio_s = o.max_audio;
     request.gltf_buffers = o.buffers == "embed" ? BufferStorage::Embedded : BufferStorage::Sidecar;
+    if (!o.tags_out.empty()) request.tags_out = o.tags_out;
+    if (!o.schedule_out.empty()) request.schedule_out = o.schedule_out;
 
-    const RunReport report = run_pipeline(request);
-    if (o.quiet) return 0;
-    for (const std::string& w : report.warnings) std::cerr << "promanim: warning: " << w << "\n";
-    if (o.verbose) {
-        std::cerr << "promanim: keys " << report.keys_before << " baked, " << report.keys_after << " after reduction ("
-                  << report.channels << " channels, " << report.blinks << " blinks, fps " << report.fps << ", seed "
-                  << report.seed << ")\n";
-        for (const auto& [stage, seconds] : report.stage_seconds)
-            std::cerr << "promanim:   " << stage << ": " << format_seconds(seconds) << " s\n";
-    }
-    std::cout << "wrote " << o.output << " (" << format_seconds(report.audio_s) << " s of audio, " << report.channels
-              << " channels, " << report.keys_after << " keys)\n";
+    print_report(o.output, run_pipeline(request), o.quiet, o.verbose);
     return 0;
 }
 
@@ -87,6 +92,8 @@ Command add_animate_command(CLI::App& root) {
                            ->check(CLI::PositiveNumber);
     root.add_option("--max-rig-bytes", o->rig_limits.max_file_bytes, "largest accepted rig incl. buffers (default 2 GiB)");
     root.add_option("--max-nodes", o->rig_limits.max_nodes, "most nodes accepted in a rig (default 100000)");
+    root.add_option("--tags-out", o->tags_out, "also write the analysis (vowel stress tags) as JSON");
+    root.add_option("--schedule-out", o->schedule_out, "also write the schedule as JSON, to edit and re-bake with `promanim bake`");
     root.add_flag("-q,--quiet", o->quiet, "print nothing but errors");
     root.add_flag("-v,--verbose", o->verbose, "print warnings, key counts before/after reduction and stage timings");
     return {&root, [o] { return animate(*o); }};

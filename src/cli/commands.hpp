@@ -7,6 +7,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "promanim/pipeline.hpp"
+
 namespace promanim::cli {
 
 struct Command {
@@ -16,8 +18,16 @@ struct Command {
 
 // The main command, on the root app: promanim speech.wav --rig char.glb --profile p.json -o out.glb
 Command add_animate_command(CLI::App& root);
+// promanim analyze speech.wav -o tags.json [--format csv,textgrid,audacity]
+Command add_analyze_command(CLI::App& root);
 // promanim reference-profile [--markdown]
 Command add_reference_profile_command(CLI::App& root);
+
+// promanim bake --schedule s.json --rig char.glb --profile p.json -o out.glb
+Command add_bake_command(CLI::App& root);
+
+// Warnings, the verbose key counts and timings, and the one-line summary of a finished run.
+void print_report(const std::string& output, const RunReport& report, bool quiet, bool verbose);
 
 // Locale-independent seconds with millisecond precision for messages.
 std::string format_seconds(double s);

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "cli/commands.hpp"
+#include "common/temp_files.hpp"
 #include "promanim/error.hpp"
 
 namespace {
@@ -31,6 +32,8 @@ int run(int argc, char** argv) {
         "Example: promanim speech.wav --rig char.glb --profile p.json -o out.glb");
 
     std::vector<promanim::cli::Command> commands{
+        promanim::cli::add_analyze_command(app),
+        promanim::cli::add_bake_command(app),
         promanim::cli::add_reference_profile_command(app),
     };
     const promanim::cli::Command animate = promanim::cli::add_animate_command(app);
@@ -56,6 +59,7 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    promanim::install_interrupt_cleanup();  // SIGINT/SIGTERM remove unfinished outputs (docs/security.md)
     try {
         return run(argc, argv);
     } catch (const Error& e) {

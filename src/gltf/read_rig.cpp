@@ -11,6 +11,7 @@
 #include <set>
 
 #define GLM_ENABLE_EXPERIMENTAL
+#include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
 #include <glm/gtx/matrix_decompose.hpp>
 #include <tiny_gltf.h>
@@ -48,6 +49,54 @@ Bytes read_file(const std::filesystem::path& path, std::uint64_t max_bytes, cons
     return bytes;
 }
 
+constexpr std::size_t kMaxJsonDepth = 512;
+
+// Deepest nesting of objects and arrays in JSON text (strings skipped), without parsing it.
+std::size_t json_nesting_depth(const std::string& text) {
+    std::size_t depth = 0, deepest = 0;
+    bool in_string = false, escaped = false;
+    for (const char c : text) {
+        if (in_string) {
+            if (escaped) escaped = false;
+            else if (c == '\\') escaped = true;
+            else if (c == '"') in_string = false;
+        } else if (c == '"') {
+            in_string = true;
+        } else if (c == '[' || c == '{') {
+            deepest = std::max(deepest, ++depth);
+        } else if ((c == ']' || c == '}') && depth > 0) {
+            --depth;
+        }
+    }
+    return deepest;
+}
+
+// The writer copies and rebases buffer views from the JSON itself, including the compressed
+// location EXT_meshopt_compression keeps in the view's extension, which tinygltf does not check:
+// a string byteOffset threw a type_error and a meshopt "buffer": 7 indexed past the writer's tables
+// (tests/data/fuzz-regressions/rig-view-offset-string.gltf, rig-meshopt-bad-buffer.gltf).
+void check_buffer_view_json(const json& doc, std::size_t buffer_count, const std::filesystem::path& path) {
+    if (!doc.contains("bufferViews")) return;
+    const json& views = doc["bufferViews"];
+    if (!views.is_array()) fail(path, "\"bufferViews\" is not an array");
+    auto check = [&](const json& ref, const std::string& what) {
+        if (!ref.is_object()) fail(path, what + " is not an object");
+        if (!ref.contains("buffer") || !ref["buffer"].is_number_unsigned() ||
+            ref["buffer"].get<std::uint64_t>() >= buffer_count)
+            fail(path, what + " does not name an existing buffer");
+        for (const char* key : {"byteOffset", "byteLength", "byteStride"})
+            if (ref.contains(key) && !ref[key].is_number_unsigned())
+                fail(path, what + " " + key + " is not a non-negative integer");
+    };
+    for (std::size_t v = 0; v < views.size(); ++v) {
+        const std::string what = "buffer view " + std::to_string(v);
+        check(views[v], what);
+        if (views[v].contains("extensions") && views[v]["extensions"].is_object() &&
+            views[v]["extensions"].contains("EXT_meshopt_compression"))
+            check(views[v]["extensions"]["EXT_meshopt_compression"], what + " (EXT_meshopt_compression)");
+    }
+}
+
 int base64_value(unsigned char c) {
     if (c >= 'A' && c <= 'Z') return c - 'A';
     if (c >= 'a' && c <= 'z') return c - 'a' + 26;
@@ -77,7 +126,8 @@ struct ClipDataUnavailable {
 
 class AccessorReader {
 public:
-    AccessorReader(const tinygltf::Model& model, const std::filesystem::path& rig) : model_(model), rig_(rig) {}
+    AccessorReader(const tinygltf::Model& model, const std::filesystem::path& rig, std::uint64_t max_bytes)
+        : model_(model), rig_(rig), max_bytes_(max_bytes) {}
 
     // Decodes an accessor of `components` per element to floats, applying glTF's normalisation rules
     // for integer rotations and weights (spec 3.11, animation samplers).
@@ -88,6 +138,12 @@ public:
         if (per_element <= 0 || static_cast<std::size_t>(per_element) != components)
             fail(rig_, "accessor " + std::to_string(index) + " has " + std::to_string(per_element) +
                            " components, expected " + std::to_string(components));
+        // An accessor without a buffer view is all zeros by spec, so its count comes from nothing but
+        // the JSON: "count": 1e15 made this allocate petabytes (tests/data/fuzz-regressions/
+        // rig-zero-accessor-count.gltf). Such an accessor may be no larger than the rig size limit.
+        if (a.bufferView < 0 && (a.count > max_bytes_ / (4 * components)))
+            fail(rig_, "accessor " + std::to_string(index) + " has no data but a count of " + std::to_string(a.count) +
+                           ", more than the rig size limit allows (raise it with --max-rig-bytes)");
         std::vector<float> out(a.count * components, 0.0f);
         if (a.bufferView < 0) return out;  // all zeros by spec
         const auto [data, stride] = element_bytes(index);
@@ -116,13 +172,18 @@ public:
         if (comp_size <= 0 || comps <= 0) fail(rig_, name + " has an invalid component type or type");
         const std::size_t element = static_cast<std::size_t>(comp_size) * static_cast<std::size_t>(comps);
         const std::size_t stride = view.byteStride > 0 ? view.byteStride : element;
-        const std::size_t needed = a.count == 0 ? 0 : a.byteOffset + (a.count - 1) * stride + element;
         if (view.byteOffset > buffer.data.size() || view.byteLength > buffer.data.size() - view.byteOffset)
             fail(rig_, "buffer view " + std::to_string(a.bufferView) + " points past the end of buffer " +
                            std::to_string(view.buffer));
-        if (needed > view.byteLength)
-            fail(rig_, name + " points past its buffer view " + std::to_string(a.bufferView) + " (needs " +
-                           std::to_string(needed) + " bytes, the view has " + std::to_string(view.byteLength) + ")");
+        // Checked without computing byteOffset + (count - 1) * stride + element, which a huge count
+        // wraps around to a small number that passed the old check and let floats() read far past
+        // the buffer (found by review while fuzzing; tests/data/fuzz-regressions/rig-count-wraps.gltf).
+        const bool fits = a.count == 0 || (a.byteOffset <= view.byteLength && element <= view.byteLength - a.byteOffset &&
+                                           (a.count - 1) <= (view.byteLength - a.byteOffset - element) / stride);
+        if (!fits)
+            fail(rig_, name + " points past its buffer view " + std::to_string(a.bufferView) + " (" +
+                           std::to_string(a.count) + " elements of " + std::to_string(element) + " bytes from byte " +
+                           std::to_string(a.byteOffset) + ", the view has " + std::to_string(view.byteLength) + ")");
         return {buffer.data.data() + view.byteOffset + a.byteOffset, stride};
     }
 
@@ -167,6 +228,7 @@ private:
 
     const tinygltf::Model& model_;
     const std::filesystem::path& rig_;
+    std::uint64_t max_bytes_;
 };
 
 void read_nodes(const tinygltf::Model& model, Rig& rig) {
@@ -259,12 +321,14 @@ void read_meshes(const tinygltf::Model& model, Rig& rig) {
     }
 }
 
-void read_clips(const tinygltf::Model& model, Rig& rig) {
-    const AccessorReader reader(model, rig.source);
+void read_clips(const tinygltf::Model& model, Rig& rig, std::uint64_t max_bytes) {
+    const AccessorReader reader(model, rig.source, max_bytes);
     for (std::size_t a = 0; a < model.animations.size(); ++a) {
         const tinygltf::Animation& src = model.animations[a];
         RigClip clip;
         clip.name = src.name.empty() ? "animation_" + std::to_string(a) : src.name;
+        if (src.extras.IsObject() && src.extras.Has("stroke_s") && src.extras.Get("stroke_s").IsNumber())
+            clip.stroke_s = src.extras.Get("stroke_s").GetNumberAsDouble();
         try {
             for (const tinygltf::AnimationChannel& ch : src.channels) {
                 if (ch.sampler < 0 || static_cast<std::size_t>(ch.sampler) >= src.samplers.size())
@@ -324,8 +388,21 @@ void read_clips(const tinygltf::Model& model, Rig& rig) {
 
 // Structural checks tinygltf does not make, so broken files fail here with a clear message rather
 // than later in a viewer.
-void check_accessors(const tinygltf::Model& model, const std::filesystem::path& rig) {
-    const AccessorReader reader(model, rig);
+void check_accessors(const tinygltf::Model& model, const std::filesystem::path& rig, std::uint64_t max_bytes) {
+    // Every buffer view, referenced by an accessor or not: the writer rebases all of them when it
+    // merges buffers into a GLB's BIN chunk and indexed its tables with "buffer" unchecked, so a
+    // view naming buffer 99 read past them (tests/data/fuzz-regressions/rig-view-bad-buffer.gltf).
+    for (std::size_t v = 0; v < model.bufferViews.size(); ++v) {
+        const tinygltf::BufferView& view = model.bufferViews[v];
+        if (view.buffer < 0 || static_cast<std::size_t>(view.buffer) >= model.buffers.size())
+            fail(rig, "buffer view " + std::to_string(v) + " refers to buffer " + std::to_string(view.buffer) +
+                          ", which does not exist");
+        const std::size_t size = model.buffers[static_cast<std::size_t>(view.buffer)].data.size();
+        if (view.byteOffset > size || view.byteLength > size - view.byteOffset)
+            fail(rig, "buffer view " + std::to_string(v) + " points past the end of buffer " +
+                          std::to_string(view.buffer));
+    }
+    const AccessorReader reader(model, rig, max_bytes);
     for (std::size_t i = 0; i < model.accessors.size(); ++i) {
         if (model.accessors[i].bufferView < 0) continue;
         try {
@@ -455,6 +532,16 @@ int Rig::find_clip(const std::string& name) const {
     return -1;
 }
 
+glm::mat4 Rig::rest_world_matrix(int node) const {
+    glm::mat4 m(1.0f);
+    for (int n = node; n >= 0; n = nodes[static_cast<std::size_t>(n)].parent) {
+        const RigNode& r = nodes[static_cast<std::size_t>(n)];
+        m = glm::translate(glm::mat4(1.0f), r.translation) * glm::mat4_cast(r.rotation) *
+            glm::scale(glm::mat4(1.0f), r.scale) * m;
+    }
+    return m;
+}
+
 std::vector<std::pair<int, std::size_t>> Rig::morph_target_users(const std::string& target) const {
     std::vector<std::pair<int, std::size_t>> users;
     for (std::size_t n = 0; n < nodes.size(); ++n) {
@@ -483,9 +570,18 @@ RigDocument read_rig(const std::filesystem::path& path, const RigLimits& limits)
     } else {
         json_text.assign(file.begin(), file.end());
     }
+    // tinygltf converts extras and extensions recursively, and dump() recurses too: a JSON chunk of
+    // 100000 '[' overflowed the stack (tests/data/fuzz-regressions/rig-deep-nesting.gltf). Real
+    // glTF nests a dozen levels; extras get ample room.
+    if (const std::size_t depth = json_nesting_depth(json_text); depth > kMaxJsonDepth)
+        fail(path, "the glTF JSON nests " + std::to_string(depth) + " levels deep, more than the " +
+                       std::to_string(kMaxJsonDepth) + " promanim accepts");
     try {
         source->json = json::parse(json_text);
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) {
+        // json::exception, not only parse_error: a number too large for a double ("1e999") is
+        // out_of_range (406) and escaped as an internal error (found by fuzzing, see
+        // tests/data/fuzz-regressions/rig-number-overflow.gltf).
         fail(path, std::string(source->was_glb ? "the GLB's JSON chunk" : "the file") +
                        " is not valid glTF JSON (" + e.what() + ")");
     }
@@ -520,7 +616,15 @@ RigDocument read_rig(const std::filesystem::path& path, const RigLimits& limits)
         } else if (i == 0 && bin) {
             data = *bin;
         } else if (b.contains("extensions") && b["extensions"].contains("EXT_meshopt_compression")) {
-            // A fallback buffer: data only exists compressed in other buffers.
+            // A fallback buffer: data only exists compressed in other buffers. tinygltf is handed
+            // byteLength zeros for it, so its declared length counts against the size limit (a
+            // 3-line file declaring 2^60 bytes made promanim allocate them;
+            // tests/data/fuzz-regressions/rig-fallback-length.gltf).
+            if (length > limits.max_file_bytes - std::min(limits.max_file_bytes, total_bytes))
+                fail(path, what + " (a meshopt fallback) declares " + std::to_string(length) +
+                               " bytes, over the rig size limit of " + std::to_string(limits.max_file_bytes) +
+                               " (raise it with --max-rig-bytes)");
+            total_bytes += length;
         } else {
             fail(path, what + " has no uri and is not the GLB binary chunk: its data is missing");
         }
@@ -536,6 +640,10 @@ RigDocument read_rig(const std::filesystem::path& path, const RigLimits& limits)
 
     // External image files are read (and checked for safety) now: a GLB output must carry them.
     const json images = doc.value("images", json::array());
+    // An object here made images[i] throw nlohmann's type_error, reported as an internal error
+    // (tests/data/fuzz-regressions/rig-images-object.gltf).
+    if (!images.is_array()) fail(path, "\"images\" is not an array");
+    check_buffer_view_json(doc, buffers.size(), path);
     for (std::size_t i = 0; i < images.size(); ++i) {
         std::optional<Bytes> bytes;
         if (images[i].is_object() && images[i].contains("uri") && images[i]["uri"].is_string()) {
@@ -582,8 +690,8 @@ RigDocument read_rig(const std::filesystem::path& path, const RigLimits& limits)
     rig.extensions_used = model.extensionsUsed;
     read_nodes(model, rig);
     read_meshes(model, rig);
-    check_accessors(model, path);
-    read_clips(model, rig);
+    check_accessors(model, path, limits.max_file_bytes);
+    read_clips(model, rig, limits.max_file_bytes);
     return RigDocument(std::move(rig), std::move(source));
 }
 

@@ -12,6 +12,7 @@
 #include <cstring>
 #include <map>
 
+#include "common/temp_files.hpp"
 #include "gltf/glb_container.hpp"
 #include "gltf/gltf_source.hpp"
 #include "promanim/error.hpp"
@@ -184,6 +185,7 @@ std::string lower_extension(const std::filesystem::path& p) {
 struct PendingFile {
     std::filesystem::path final_path;
     std::filesystem::path temp_path;
+    int slot = -1;  // in the interrupt handler's registry (common/temp_files.hpp) until renamed or removed
 };
 
 PendingFile write_temp(const std::filesystem::path& path, const std::uint8_t* data, std::size_t size) {
@@ -195,13 +197,27 @@ PendingFile write_temp(const std::filesystem::path& path, const std::uint8_t* da
     std::string pattern = (folder / ("." + path.filename().string() + ".promanim-XXXXXX")).string();
     std::vector<char> name(pattern.begin(), pattern.end());
     name.push_back('\0');
-    const int fd = ::mkstemp(name.data());
+    // SIGINT/SIGTERM must not leave the temporary file behind: it is registered with the interrupt
+    // handler, with the signals blocked so that no signal lands between mkstemp and the registration.
+    int fd = -1;
+    int slot = -1;
+    {
+        const InterruptBlocker blocked;
+        fd = ::mkstemp(name.data());
+        if (fd >= 0) slot = register_temp_file(name.data());
+    }
     if (fd < 0) fail(path, std::string("cannot create a file in ") + folder.string() + ": " + std::strerror(errno));
     const std::filesystem::path temp(name.data());
+    if (slot < 0) {
+        ::close(fd);
+        std::filesystem::remove(temp, ec);
+        fail(path, "too many temporary files at once, or the path is longer than PATH_MAX");
+    }
     auto abandon = [&](const std::string& problem) {
         const int saved = errno;
         ::close(fd);
         std::filesystem::remove(temp, ec);
+        unregister_temp_file(slot);
         fail(path, problem + ": " + std::strerror(saved) + (saved == ENOSPC ? " (disk full)" : ""));
     };
     std::size_t done = 0;
@@ -219,10 +235,12 @@ PendingFile write_temp(const std::filesystem::path& path, const std::uint8_t* da
     ::umask(mask);
     ::fchmod(fd, 0666 & ~mask);
     if (::close(fd) != 0) {
+        const int saved = errno;
         std::filesystem::remove(temp, ec);
-        fail(path, std::string("closing failed: ") + std::strerror(errno));
+        unregister_temp_file(slot);
+        fail(path, std::string("closing failed: ") + std::strerror(saved) + (saved == ENOSPC ? " (disk full)" : ""));
     }
-    return {path, temp};
+    return {path, temp, slot};
 }
 
 // Renames every temporary file into place, or removes them all if any step before failed.
@@ -230,15 +248,24 @@ class Commit {
 public:
     void add(PendingFile f) { files_.push_back(std::move(f)); }
     void publish() {
-        for (const PendingFile& f : files_) {
+        // The renames of one output (a .gltf and its side-cars) happen with SIGINT/SIGTERM blocked:
+        // an interrupt arriving now is delivered once they are all done, so it never leaves a new
+        // .bin beside an old .gltf. A file leaves the registry only after its rename.
+        const InterruptBlocker blocked;
+        while (!files_.empty()) {
+            const PendingFile& f = files_.front();
             if (std::rename(f.temp_path.c_str(), f.final_path.c_str()) != 0)
                 fail(f.final_path, std::string("cannot rename the finished file into place: ") + std::strerror(errno));
+            unregister_temp_file(f.slot);
+            files_.erase(files_.begin());
         }
-        files_.clear();
     }
     ~Commit() {
         std::error_code ec;
-        for (const PendingFile& f : files_) std::filesystem::remove(f.temp_path, ec);
+        for (const PendingFile& f : files_) {
+            std::filesystem::remove(f.temp_path, ec);
+            unregister_temp_file(f.slot);
+        }
     }
 
 private:

@@ -10,6 +10,7 @@
 #include "promanim/error.hpp"
 #include "promanim/profile.hpp"
 #include "promanim/schedule.hpp"
+#include "profile/json_reader.hpp"
 
 namespace promanim {
 
@@ -43,6 +44,34 @@ private:
     std::chrono::steady_clock::time_point last_;
 };
 
+// What the profile asks for that this rig and profile cannot show, each named (no silent fallbacks).
+std::vector<std::string> unmet_behaviours(const Profile& p, const Rig& rig) {
+    std::vector<std::string> out;
+    const Controllers& c = p.controllers;
+    if (p.lipsync.enabled && !driven(c.jaw)) out.push_back("no lip sync: controllers.jaw is null");
+    if (p.blinks.enabled && !driven(c.blink_left) && !driven(c.blink_right))
+        out.push_back("no blinks: controllers.blink_left and blink_right are null");
+    if (p.brows.enabled && !driven(c.brow_raise)) out.push_back("no eyebrow raises: controllers.brow_raise is null");
+    if (p.mouth.enabled && !driven(c.mouth_shape) && !driven(c.viseme_U))
+        out.push_back("no mouth shapes: controllers.mouth_shape (or the viseme_* set) is null");
+    if (p.gaze.enabled && p.gaze.eyes.empty() && !driven(c.look_left) && !driven(c.look_right) && !driven(c.look_up) &&
+        !driven(c.look_down))
+        out.push_back("no gaze: gaze.eyes is empty and controllers.look_* are null");
+    const std::pair<const char*, const ClipSetParams*> sets[] = {
+        {"head", &p.gestures.head}, {"body", &p.gestures.body}, {"arms", &p.gestures.arms}, {"legs", &p.gestures.legs}};
+    for (const auto& [name, set] : sets) {
+        if (!set->enabled) continue;
+        if (set->clips.empty()) out.push_back(std::string("no ") + name + " gestures: gestures." + name + ".clips is empty");
+        for (const std::string& clip : set->clips) {
+            const int i = rig.find_clip(clip);
+            if (i >= 0 && rig.clips[static_cast<std::size_t>(i)].unavailable_reason)
+                out.push_back("gestures." + std::string(name) + ": clip "" + clip + "" is skipped: " +
+                              *rig.clips[static_cast<std::size_t>(i)].unavailable_reason);
+        }
+    }
+    return out;
+}
+
 }  // namespace
 
 void check_output_path(const std::filesystem::path& output, const std::vector<std::filesystem::path>& inputs) {
@@ -61,42 +90,20 @@ void check_output_path(const std::filesystem::path& output, const std::vector<st
         throw Error(ErrorKind::Output, output.string() + ": is a directory; -o needs a file name ending in .glb, .gltf or .vrm");
 }
 
-RunReport run_pipeline(const RunRequest& request) {
-    RunReport report;
-    StageClock clock(report);
-    const std::vector<std::filesystem::path> inputs{request.audio, request.rig, request.profile};
-    check_output_path(request.output, inputs);
-    if (request.output.extension() == ".gltf" && request.gltf_buffers == BufferStorage::Sidecar)
-        check_output_path(request.output.parent_path() / (request.output.stem().string() + ".bin"), inputs);
+namespace {
 
-    Profile profile = load_profile(request.profile);
-    if (request.fps) profile.animation.fps = *request.fps;
-    if (request.seed) profile.animation.seed = *request.seed;
-    if (request.max_audio_s) profile.decode.max_duration_s = *request.max_audio_s;
-    report.fps = profile.animation.fps;
-    report.seed = profile.animation.seed;
+Profile load_profile_with(const std::filesystem::path& path, std::optional<double> fps) {
+    Profile profile = load_profile(path);
+    if (fps) profile.animation.fps = *fps;
+    return profile;
+}
 
-    const RigDocument rig = read_rig(request.rig, request.rig_limits);
-    report.warnings = rig.rig().warnings;
-    check_profile_against_rig(profile, rig.rig());
-    if (!profile.controllers.jaw.driven())
-        report.warnings.push_back("the profile drives no jaw (controllers.jaw is null): no lip sync");
-    if (!profile.controllers.blink_left.driven() && !profile.controllers.blink_right.driven())
-        report.warnings.push_back("the profile drives no eyelids (controllers.blink_left/right are null): no blinks");
-    clock.lap("read profile and rig");
-
-    const Audio audio = decode_audio(request.audio, profile.decode);
-    report.audio_s = audio.duration_s();
-    clock.lap("decode");
-
-    const SpeechAnalysis analysis = analyse_speech(audio, profile.analysis);
-    clock.lap("analyse");
-
-    const Schedule schedule = schedule_behaviour(analysis, profile, profile.animation.seed);
+// The stages after scheduling, shared by the main command and `bake`.
+void bake_and_write(const Schedule& schedule, const RigDocument& rig, const Profile& profile,
+                    const std::filesystem::path& output, BufferStorage buffers, RunReport& report, StageClock& clock) {
     check_invariants(validate(schedule), "the schedule");
     report.blinks = schedule.blinks.size();
-    clock.lap("schedule");
-
+    report.clips = schedule.clips.size();
     Tracks tracks = bake(schedule, rig.rig(), profile, profile.animation.fps);
     check_invariants(validate(tracks), "the baked tracks");
     const ReduceStats reduced = reduce_keys(tracks, profile.bake);
@@ -108,13 +115,90 @@ RunReport run_pipeline(const RunRequest& request) {
     WriteOptions options;
     options.animation_name = profile.animation.name;
     options.keep_rig_animations = profile.animation.keep_rig_animations;
-    options.gltf_buffers = request.gltf_buffers;
-    const WriteStats written = write_animated_gltf(rig, tracks, options, request.output);
+    options.gltf_buffers = buffers;
+    const WriteStats written = write_animated_gltf(rig, tracks, options, output);
     report.channels = written.channels;
     report.bytes_written = written.bytes_written;
-    if (written.channels == 0)
-        report.warnings.push_back("nothing was animated: the output has no promanim animation");
+    if (written.channels == 0) report.warnings.push_back("nothing was animated: the output has no promanim animation");
     clock.lap("write");
+}
+
+void check_outputs(const std::filesystem::path& output, BufferStorage buffers,
+                   const std::vector<std::filesystem::path>& inputs) {
+    check_output_path(output, inputs);
+    if (output.extension() == ".gltf" && buffers == BufferStorage::Sidecar)
+        check_output_path(output.parent_path() / (output.stem().string() + ".bin"), inputs);
+}
+
+}  // namespace
+
+RunReport run_pipeline(const RunRequest& request) {
+    RunReport report;
+    StageClock clock(report);
+    const std::vector<std::filesystem::path> inputs{request.audio, request.rig, request.profile};
+    check_outputs(request.output, request.gltf_buffers, inputs);
+    for (const auto* extra : {&request.tags_out, &request.schedule_out})
+        if (*extra) {
+            check_output_path(**extra, inputs);
+            if (**extra == request.output)
+                throw Error(ErrorKind::Usage, (*extra)->string() + ": the same path is given for two outputs");
+        }
+
+    Profile profile = load_profile_with(request.profile, request.fps);
+    if (request.seed) profile.animation.seed = *request.seed;
+    if (request.max_audio_s) profile.decode.max_duration_s = *request.max_audio_s;
+    report.fps = profile.animation.fps;
+    report.seed = profile.animation.seed;
+
+    const RigDocument rig = read_rig(request.rig, request.rig_limits);
+    report.warnings = rig.rig().warnings;
+    check_profile_against_rig(profile, rig.rig());
+    for (const std::string& w : unmet_behaviours(profile, rig.rig())) report.warnings.push_back(w);
+    clock.lap("read profile and rig");
+
+    const Audio audio = decode_audio(request.audio, profile.decode);
+    report.audio_s = audio.duration_s();
+    clock.lap("decode");
+
+    const SpeechAnalysis analysis = analyse_speech(audio, profile.analysis);
+    report.vowels = analysis.vowels.size();
+    for (const std::string& w : analysis.warnings) report.warnings.push_back(w);
+    clock.lap("analyse");
+
+    const Schedule schedule = schedule_behaviour(analysis, rig.rig(), profile, profile.animation.seed);
+    clock.lap("schedule");
+
+    bake_and_write(schedule, rig, profile, request.output, request.gltf_buffers, report, clock);
+    if (request.tags_out)
+        write_file_atomically(*request.tags_out, export_tags(analysis, TagFormat::Json, request.audio.filename().string()));
+    if (request.schedule_out) write_file_atomically(*request.schedule_out, schedule_to_json(schedule));
+    return report;
+}
+
+RunReport run_bake(const BakeRequest& request) {
+    RunReport report;
+    StageClock clock(report);
+    check_outputs(request.output, request.gltf_buffers, {request.schedule, request.rig, request.profile});
+    const Profile profile = load_profile_with(request.profile, request.fps);
+    report.fps = profile.animation.fps;
+    report.seed = profile.animation.seed;
+    const RigDocument rig = read_rig(request.rig, request.rig_limits);
+    report.warnings = rig.rig().warnings;
+    check_profile_against_rig(profile, rig.rig());
+    const std::string name = request.schedule.string();
+    const Schedule schedule = schedule_from_json(read_text_file(request.schedule, ErrorKind::Profile, "schedule"), name);
+    // An edited schedule is user input: its problems are the user's to fix, not internal errors.
+    if (const auto problems = validate(schedule); !problems.empty()) {
+        std::string message = name + ": the schedule is not consistent:";
+        for (const std::string& p : problems) message += "\n  " + p;
+        throw Error(ErrorKind::Profile, message);
+    }
+    for (const ClipEvent& c : schedule.clips)
+        if (rig.rig().find_clip(c.clip) < 0)
+            throw Error(ErrorKind::Profile, name + ": clip \"" + c.clip + "\" is not in rig " + request.rig.string());
+    report.audio_s = schedule.duration_s;
+    clock.lap("read");
+    bake_and_write(schedule, rig, profile, request.output, request.gltf_buffers, report, clock);
     return report;
 }
 

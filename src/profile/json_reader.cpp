@@ -48,6 +48,10 @@ void JsonValue::fail(const std::string& problem) const {
     throw Error(context_->kind, context_->source + ": " + (path_.empty() ? "(top level)" : path_) + ": " + problem);
 }
 
+void JsonValue::fail_at(const std::string& path, const std::string& problem) const {
+    throw Error(context_->kind, context_->source + ": " + path + ": " + problem);
+}
+
 std::string JsonValue::type_name() const {
     switch (value_->type()) {
     case nlohmann::ordered_json::value_t::null: return "null";
@@ -184,6 +188,13 @@ JsonDocument JsonDocument::parse(const std::string& text, const std::string& sou
         if (colon != std::string::npos) what = what.substr(colon);
         throw Error(kind, source + ":" + std::to_string(line) + ":" + std::to_string(column) +
                               ": not valid JSON (" + what + ")");
+    } catch (const nlohmann::ordered_json::exception& e) {
+        // Found by fuzzing (tests/data/fuzz-regressions/profile-number-overflow.json): a number too large for a
+        // double ("1e3081") is syntactically valid JSON, so nlohmann throws out_of_range (406), not
+        // parse_error; it escaped as an internal error (exit 70) instead of a profile error.
+        std::string what = e.what();
+        if (const std::size_t bracket = what.find("] "); bracket != std::string::npos) what = what.substr(bracket + 2);
+        throw Error(kind, source + ": not usable JSON (" + what + ")");
     }
     return doc;
 }

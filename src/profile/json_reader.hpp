@@ -44,6 +44,8 @@ public:
     JsonValue child(const std::string& key) const;  // key must exist
 
     [[noreturn]] void fail(const std::string& problem) const;
+    // Fails naming another path of the same document (for rules that relate two keys).
+    [[noreturn]] void fail_at(const std::string& path, const std::string& problem) const;
 
 private:
     std::string type_name() const;

@@ -71,7 +71,36 @@ Controller parse_controller(const JsonValue& value) {
     return c;
 }
 
-enum class Type { Bool, Number, Integer, String, Choice, Controller };
+// A role is null (not driven), one controller, or a list of controllers driven together.
+ControllerList parse_controller_list(const JsonValue& value) {
+    ControllerList list;
+    if (value.is_null()) return list;
+    if (value.raw().is_array()) {
+        for (const JsonValue& item : value.array()) {
+            if (item.is_null()) item.fail("a controller in a list cannot be null");
+            list.push_back(parse_controller(item));
+        }
+    } else {
+        list.push_back(parse_controller(value));
+    }
+    return list;
+}
+
+json controller_list_to_json(const ControllerList& list) {
+    if (list.empty()) return nullptr;
+    if (list.size() == 1) return controller_to_json(list[0]);
+    json out = json::array();
+    for (const Controller& c : list) out.push_back(controller_to_json(c));
+    return out;
+}
+
+std::vector<std::string> parse_names(const JsonValue& value) {
+    std::vector<std::string> names;
+    for (const JsonValue& item : value.array()) names.push_back(item.non_empty_string());
+    return names;
+}
+
+enum class Type { Bool, Number, Integer, String, Choice, Controller, Names, Strokes, Exclusions, GazePoints, Vec3 };
 
 struct KeySpec {
     std::string path;  // dotted, e.g. "lipsync.smoothing_ms"
@@ -113,8 +142,21 @@ std::vector<KeySpec> make_schema() {
     };
     auto controller = [&s](std::string path, auto field, std::string doc) {
         s.push_back({std::move(path), Type::Controller, "", 0, 0, {}, std::move(doc),
-                     [field](const Profile& p) { return controller_to_json(field(const_cast<Profile&>(p))); },
-                     [field](Profile& p, const JsonValue& v) { field(p) = parse_controller(v); }});
+                     [field](const Profile& p) { return controller_list_to_json(field(const_cast<Profile&>(p))); },
+                     [field](Profile& p, const JsonValue& v) { field(p) = parse_controller_list(v); }});
+    };
+    auto names = [&s](std::string path, auto field, std::string doc) {
+        s.push_back({std::move(path), Type::Names, "", 0, 0, {}, std::move(doc),
+                     [field](const Profile& p) { return json(field(const_cast<Profile&>(p))); },
+                     [field](Profile& p, const JsonValue& v) { field(p) = parse_names(v); }});
+    };
+    auto vec3 = [&s](std::string path, auto field, std::string doc) {
+        s.push_back({std::move(path), Type::Vec3, "", 0, 0, {}, std::move(doc),
+                     [field](const Profile& p) {
+                         const glm::vec3 v = field(const_cast<Profile&>(p));
+                         return json::array({v.x, v.y, v.z});
+                     },
+                     [field](Profile& p, const JsonValue& v) { field(p) = v.vec3(); }});
     };
 
     integer("version", [](Profile& p) -> int& { return p.version; }, "", 1, 1,
@@ -139,14 +181,146 @@ std::vector<KeySpec> make_schema() {
     num("analysis.envelope.window_ms", [](Profile& p) -> double& { return p.analysis.envelope.window_ms; }, "ms", 5,
         200, "window length of the RMS envelope");
 
-    controller("controllers.jaw", [](Profile& p) -> Controller& { return p.controllers.jaw; },
-               "what opens the mouth (section 5.4): null, {\"morph\": name, \"min\", \"max\"} or "
-               "{\"node\": name, \"channel\": \"rotation\"|\"translation\", \"axis\": [x,y,z], \"min\", \"max\"} "
-               "(degrees or rig units)");
-    controller("controllers.blink_left", [](Profile& p) -> Controller& { return p.controllers.blink_left; },
-               "what closes the left eyelid (section 5.2); same forms as controllers.jaw");
-    controller("controllers.blink_right", [](Profile& p) -> Controller& { return p.controllers.blink_right; },
-               "what closes the right eyelid; same forms as controllers.jaw");
+    s.push_back({"analysis.preset", Type::Choice, "", 0, 0, {"default", "paper"},
+                 "starting point for every analysis.* key: \"default\" = the best values measured on the "
+                 "development corpus, \"paper\" = the paper's constants as written (docs/analysis.md); keys "
+                 "given beside it override either",
+                 [](const Profile&) { return json("default"); },
+                 [](Profile&, const JsonValue& v) { v.choice({"default", "paper"}); }});
+    auto a = [](Profile& p) -> AnalysisParams& { return p.analysis; };
+    num("analysis.filter.low_hz", [a](Profile& p) -> double& { return a(p).filter.low_hz; }, "Hz", 50, 1000,
+        "lower edge of the Hann band-pass that keeps vowel (first formant) energy (paper: 500)");
+    num("analysis.filter.high_hz", [a](Profile& p) -> double& { return a(p).filter.high_hz; }, "Hz", 150, 1900,
+        "upper edge of the vowel band-pass (paper: 1000)");
+    num("analysis.filter.smoothing_hz", [a](Profile& p) -> double& { return a(p).filter.smoothing_hz; }, "Hz", 20,
+        500, "width of the band-pass's Hann-shaped edges (Praat's smoothing)");
+    num("analysis.intensity.sigma_ms", [a](Profile& p) -> double& { return a(p).intensity.sigma_ms; }, "ms", 5, 100,
+        "Gaussian sigma of the intensity window; the paper's \"80 ms\" window behaves like sigma 17.8 ms");
+    num("analysis.intensity.hop_ms", [a](Profile& p) -> double& { return a(p).intensity.hop_ms; }, "ms", 1, 20,
+        "step of the intensity contour");
+    num("analysis.vowels.min_slope_db_per_s", [a](Profile& p) -> double& { return a(p).vowels.min_slope_db_per_s; },
+        "dB/s", 0, 500, "steepness an onset/offset candidate of the intensity derivative must exceed");
+    num("analysis.vowels.min_rise_db", [a](Profile& p) -> double& { return a(p).vowels.min_rise_db; }, "dB", 0, 30,
+        "how far a vowel's peak must rise above the lower valley beside it");
+    num("analysis.vowels.min_dip_db", [a](Profile& p) -> double& { return a(p).vowels.min_dip_db; }, "dB", 0, 20,
+        "a valley this deep between two peaks separates two vowels; shallower ones merge");
+    num("analysis.vowels.min_duration_ms", [a](Profile& p) -> double& { return a(p).vowels.min_duration_ms; }, "ms",
+        5, 200, "shorter events are not vowels");
+    num("analysis.vowels.max_duration_ms", [a](Profile& p) -> double& { return a(p).vowels.max_duration_ms; }, "ms",
+        100, 2000, "longer events are cut to this around their peak");
+    num("analysis.vowels.silence_gate_db", [a](Profile& p) -> double& { return a(p).vowels.silence_gate_db; }, "dB",
+        5, 80, "a vowel's peak must be within this of the file's reference level");
+    num("analysis.vowels.reference_percentile",
+        [a](Profile& p) -> double& { return a(p).vowels.reference_percentile; }, "", 0.5, 1,
+        "which frame level counts as the file's level (0.95 = loud speech)");
+    num("analysis.vowels.onset_drop_db", [a](Profile& p) -> double& { return a(p).vowels.onset_drop_db; }, "dB", 0,
+        30, "onsets are moved to where the contour is this far below the peak (derivative extrema land outside the vowel); 0 = off");
+    num("analysis.vowels.offset_drop_db", [a](Profile& p) -> double& { return a(p).vowels.offset_drop_db; }, "dB", 0,
+        30, "the same for offsets; 0 = off");
+    num("analysis.vowels.min_voiced_fraction",
+        [a](Profile& p) -> double& { return a(p).vowels.min_voiced_fraction; }, "", 0, 1,
+        "share of the vowel's pitch frames that must be voiced (removes noise and fricatives)");
+    num("analysis.pitch.floor_hz", [a](Profile& p) -> double& { return a(p).pitch.floor_hz; }, "Hz", 30, 300,
+        "lowest F0 searched (Boersma 1993, Praat's pitch floor)");
+    num("analysis.pitch.ceiling_hz", [a](Profile& p) -> double& { return a(p).pitch.ceiling_hz; }, "Hz", 60, 1200,
+        "highest F0 searched");
+    num("analysis.pitch.hop_ms", [a](Profile& p) -> double& { return a(p).pitch.hop_ms; }, "ms", 2, 50,
+        "pitch frame step (10 ms contour)");
+    num("analysis.pitch.periods_per_window", [a](Profile& p) -> double& { return a(p).pitch.periods_per_window; },
+        "periods", 2, 8, "analysis window length in periods of the pitch floor");
+    integer("analysis.pitch.max_candidates", [a](Profile& p) -> int& { return a(p).pitch.max_candidates; }, "", 2,
+            30, "pitch candidates kept per frame for the path search");
+    num("analysis.pitch.silence_threshold", [a](Profile& p) -> double& { return a(p).pitch.silence_threshold; }, "",
+        0, 1, "frames quieter than this share of the global peak are unvoiced");
+    num("analysis.pitch.voicing_threshold", [a](Profile& p) -> double& { return a(p).pitch.voicing_threshold; }, "",
+        0, 1, "autocorrelation strength needed to call a frame voiced");
+    num("analysis.pitch.octave_cost", [a](Profile& p) -> double& { return a(p).pitch.octave_cost; }, "per octave", 0,
+        1, "favours higher candidates (Praat's octave cost)");
+    num("analysis.pitch.octave_jump_cost", [a](Profile& p) -> double& { return a(p).pitch.octave_jump_cost; }, "", 0,
+        2, "cost of a frame-to-frame octave jump in the path");
+    num("analysis.pitch.voiced_unvoiced_cost",
+        [a](Profile& p) -> double& { return a(p).pitch.voiced_unvoiced_cost; }, "", 0, 2,
+        "cost of a voicing transition in the path");
+    integer("analysis.pitch.analysis_rate_hz", [a](Profile& p) -> int& { return a(p).pitch.analysis_rate_hz; }, "Hz",
+            4000, 48000, "the signal is decimated to about this rate for pitch tracking");
+    num("analysis.voice.max_period_factor", [a](Profile& p) -> double& { return a(p).voice.max_period_factor; }, "",
+        1.05, 3, "consecutive periods differing more than this factor are skipped in jitter and shimmer (Praat)");
+    num("analysis.prominence.pitch_k", [a](Profile& p) -> double& { return a(p).prominence.pitch_k; }, "deviations",
+        0, 4, "F0 this many deviations above the utterance centre promotes a vowel one level (paper: 1)");
+    num("analysis.prominence.intensity_k", [a](Profile& p) -> double& { return a(p).prominence.intensity_k; },
+        "deviations", 0, 4, "the same for peak intensity (paper: 1)");
+    num("analysis.prominence.duration_k", [a](Profile& p) -> double& { return a(p).prominence.duration_k; },
+        "deviations", 0, 4, "the same for vowel duration (paper: 1)");
+    boolean("analysis.prominence.robust", [a](Profile& p) -> bool& { return a(p).prominence.robust; },
+            "median and 1.4826 MAD instead of mean and standard deviation, so outliers do not set the scale");
+    boolean("analysis.prominence.pitch_detrend", [a](Profile& p) -> bool& { return a(p).prominence.pitch_detrend; },
+            "measure F0 against a declination line instead of the utterance mean");
+    boolean("analysis.prominence.combined", [a](Profile& p) -> bool& { return a(p).prominence.combined; },
+            "one weighted score of local-contrast features, each level_k it passes promotes a level (default); "
+            "false = the paper's count of features above pitch_k/intensity_k/duration_k");
+    integer("analysis.prominence.context_vowels", [a](Profile& p) -> int& { return a(p).prominence.context_vowels; },
+            "vowels", 0, 5, "neighbours on each side that intensity and duration are contrasted with; 0 = utterance only");
+    integer("analysis.prominence.pitch_context_vowels",
+            [a](Profile& p) -> int& { return a(p).prominence.pitch_context_vowels; }, "vowels", 0, 8,
+            "neighbours on each side the F0 peak is contrasted with");
+    num("analysis.prominence.intensity_weight", [a](Profile& p) -> double& { return a(p).prominence.intensity_weight; },
+        "", 0, 4, "weight of the vowel band's peak level in the combined score");
+    num("analysis.prominence.intensity_mean_weight",
+        [a](Profile& p) -> double& { return a(p).prominence.intensity_mean_weight; }, "", 0, 4,
+        "weight of the mean level over the vowel");
+    num("analysis.prominence.duration_weight", [a](Profile& p) -> double& { return a(p).prominence.duration_weight; },
+        "", 0, 4, "weight of the (log) vowel duration");
+    num("analysis.prominence.pitch_weight", [a](Profile& p) -> double& { return a(p).prominence.pitch_weight; }, "", 0,
+        4, "weight of the F0 peak");
+    num("analysis.prominence.voice_weight", [a](Profile& p) -> double& { return a(p).prominence.voice_weight; }, "", 0,
+        4, "weight of the harmonics-to-noise ratio (clear, modal voice)");
+    num("analysis.prominence.level1_k", [a](Profile& p) -> double& { return a(p).prominence.level1_k; }, "deviations",
+        -3, 3, "combined score above which a vowel is at least level 1");
+    num("analysis.prominence.level2_k", [a](Profile& p) -> double& { return a(p).prominence.level2_k; }, "deviations",
+        -3, 3, "combined score above which a vowel is at least level 2");
+    num("analysis.prominence.level3_k", [a](Profile& p) -> double& { return a(p).prominence.level3_k; }, "deviations",
+        -3, 3, "combined score above which a vowel is level 3");
+    boolean("analysis.formants.enabled", [a](Profile& p) -> bool& { return a(p).formants.enabled; },
+            "measure F1/F2 at each vowel peak (for viseme choice)");
+    num("analysis.formants.window_ms", [a](Profile& p) -> double& { return a(p).formants.window_ms; }, "ms", 10, 50,
+        "LPC analysis window");
+    num("analysis.formants.preemphasis_hz", [a](Profile& p) -> double& { return a(p).formants.preemphasis_hz; }, "Hz",
+        0, 200, "pre-emphasis from this frequency");
+    integer("analysis.formants.lpc_order", [a](Profile& p) -> int& { return a(p).formants.lpc_order; }, "", 6, 16,
+            "LPC order at the formant analysis rate");
+    num("analysis.formants.max_bandwidth_hz", [a](Profile& p) -> double& { return a(p).formants.max_bandwidth_hz; },
+        "Hz", 100, 1000, "wider resonances are not formants");
+    num("analysis.formants.min_f1_hz", [a](Profile& p) -> double& { return a(p).formants.min_f1_hz; }, "Hz", 50, 400,
+        "resonances below this are the voice source, not F1");
+    integer("analysis.formants.analysis_rate_hz", [a](Profile& p) -> int& { return a(p).formants.analysis_rate_hz; },
+            "Hz", 6000, 16000, "the signal is decimated to about this rate for LPC");
+    num("analysis.groups.tone_unit_pause_ms", [a](Profile& p) -> double& { return a(p).groups.tone_unit_pause_ms; },
+        "ms", 50, 2000, "a gap this long between vowels starts a new tone unit (section 2.2)");
+    num("analysis.groups.f0_reset_st", [a](Profile& p) -> double& { return a(p).groups.f0_reset_st; }, "semitones",
+        0, 24, "an upward F0 jump this large also starts a tone unit; 0 = off");
+    num("analysis.groups.locution_pause_ms", [a](Profile& p) -> double& { return a(p).groups.locution_pause_ms; },
+        "ms", 50, 5000, "a gap this long starts a new locution group (Table 1)");
+
+    const std::string forms = "; null, one controller or a list of them (see the top of docs/profile.md)";
+    auto role = [&](const char* name, ControllerList Controllers::*member, const std::string& doc) {
+        controller(std::string("controllers.") + name, [member](Profile& p) -> ControllerList& { return p.controllers.*member; },
+                   doc + forms);
+    };
+    role("jaw", &Controllers::jaw, "what opens the mouth (section 5.4)");
+    role("blink_left", &Controllers::blink_left, "what closes the left eyelid (section 5.2)");
+    role("blink_right", &Controllers::blink_right, "what closes the right eyelid");
+    role("brow_raise", &Controllers::brow_raise, "what raises the eyebrows (section 5.1)");
+    role("brow_frown", &Controllers::brow_frown, "what lowers the eyebrows into a frown (brows.frowns)");
+    role("mouth_shape", &Controllers::mouth_shape, "the schwa/U mouth shape laid over the jaw at vowels (section 5.4)");
+    role("viseme_aa", &Controllers::viseme_aa, "open vowel shape (as in 'father'), chosen by formants");
+    role("viseme_E", &Controllers::viseme_E, "mid front vowel shape ('bed')");
+    role("viseme_I", &Controllers::viseme_I, "close front vowel shape ('see')");
+    role("viseme_O", &Controllers::viseme_O, "mid back rounded vowel shape ('law')");
+    role("viseme_U", &Controllers::viseme_U, "close back rounded vowel shape ('boot')");
+    role("look_up", &Controllers::look_up, "eyes look up by morphs, when gaze.eyes lists no eye joints");
+    role("look_down", &Controllers::look_down, "eyes look down by morphs");
+    role("look_left", &Controllers::look_left, "eyes look to the character's left by morphs");
+    role("look_right", &Controllers::look_right, "eyes look to the character's right by morphs");
 
     boolean("lipsync.enabled", [](Profile& p) -> bool& { return p.lipsync.enabled; },
             "drive the jaw from the audio amplitude");
@@ -178,6 +352,152 @@ std::vector<KeySpec> make_schema() {
                                          : mode == "normal" ? BlinkInterval::Normal
                                                             : BlinkInterval::JType;
                  }});
+
+    struct SetInfo {
+        const char* name;
+        ClipSetParams GestureParams::*member;
+        const char* what;
+    };
+    for (const SetInfo& set : {SetInfo{"head", &GestureParams::head, "head (upper gesture space, section 4.1)"},
+                               SetInfo{"body", &GestureParams::body, "body posture and weight shifts (centre, 4.2)"},
+                               SetInfo{"arms", &GestureParams::arms, "beat gestures and non-gestures (left/right, 4.3)"},
+                               SetInfo{"legs", &GestureParams::legs, "leg and foot shifts (lower, 4.4)"}}) {
+        const std::string base = std::string("gestures.") + set.name + ".";
+        auto m = set.member;
+        auto field = [m](Profile& p) -> ClipSetParams& { return p.gestures.*m; };
+        boolean(base + "enabled", [field](Profile& p) -> bool& { return field(p).enabled; },
+                std::string("schedule the ") + set.what + " set");
+        names(base + "clips", [field](Profile& p) -> std::vector<std::string>& { return field(p).clips; },
+              "the rig's clips this set may play; each must exist in the rig");
+        names(base + "nodes", [field](Profile& p) -> std::vector<std::string>& { return field(p).nodes; },
+              "the set's mask: nodes its clips may move (empty = every node they key)");
+        integer(base + "min_level", [field](Profile& p) -> int& { return field(p).min_level; }, "level", 0, 3,
+                "vowels of lower prominence never get a clip of this set");
+        num(base + "frequency", [field](Profile& p) -> double& { return field(p).frequency; }, "", 0, 1,
+            "share of eligible vowels that get a clip: the paper's 0..1 slider (0 = none, 1 = every vowel)");
+        num(base + "min_gap_s", [field](Profile& p) -> double& { return field(p).min_gap_s; }, "s", 0, 10,
+            "rest between two clips of this set");
+        num(base + "blend_s", [field](Profile& p) -> double& { return field(p).blend_s; }, "s", 0, 5,
+            "cross-fade with the rest pose or the previous clip");
+        num(base + "amplitude", [field](Profile& p) -> double& { return field(p).amplitude; }, "", 0, 2,
+            "scale of the clip's motion away from the rest pose (1 = as authored)");
+        num(base + "max_speedup", [field](Profile& p) -> double& { return field(p).max_speedup; }, "", 1, 4,
+            "a clip may play up to this much faster to fit before the next event");
+        s.push_back({base + "strokes", Type::Strokes, "s", 0, 600, {},
+                     "per clip, the time of its stroke (apex); clips not listed use their extras.stroke_s or the "
+                     "frame of peak angular speed",
+                     [field](const Profile& p) {
+                         json out = json::object();
+                         for (const auto& [clip, t] : field(const_cast<Profile&>(p)).strokes) out[clip] = t;
+                         return out;
+                     },
+                     [field](Profile& p, const JsonValue& v) {
+                         JsonObject obj = v.object();
+                         auto& strokes = field(p).strokes;
+                         strokes.clear();
+                         for (const std::string& clip : obj.keys()) strokes.emplace_back(clip, obj.get(clip).number(0, 600));
+                     }});
+    }
+    num("gestures.head_repeat", [](Profile& p) -> double& { return p.gestures.head_repeat; }, "", 0, 1,
+        "chance that the previous head clip repeats within a locution group (Kendon: the same head movement "
+        "recurs within a kinesic unit)");
+    s.push_back({"gestures.exclusions", Type::Exclusions, "", 0, 0, {},
+                 "pairs that never overlap, e.g. [{\"head\": \"head_nod\", \"arms\": \"arms_head_scratch\"}] (no "
+                 "head scratch during a nod, section 4.3)",
+                 [](const Profile& p) {
+                     json out = json::array();
+                     for (const auto& [head, arms] : p.gestures.exclusions) out.push_back(json{{"head", head}, {"arms", arms}});
+                     return out;
+                 },
+                 [](Profile& p, const JsonValue& v) {
+                     p.gestures.exclusions.clear();
+                     for (const JsonValue& item : v.array()) {
+                         JsonObject obj = item.object();
+                         p.gestures.exclusions.emplace_back(obj.string("head"), obj.string("arms"));
+                         obj.finish();
+                     }
+                 }});
+    boolean("gestures.emotion.enabled", [](Profile& p) -> bool& { return p.gestures.emotion; },
+            "the vowel's activation scales gesture amplitude and frequency (the paper's planned emotional modelling)");
+    num("gestures.emotion.amplitude_min", [](Profile& p) -> double& { return p.gestures.emotion_amplitude_min; }, "",
+        0, 2, "amplitude factor at activation -1 (calm)");
+    num("gestures.emotion.amplitude_max", [](Profile& p) -> double& { return p.gestures.emotion_amplitude_max; }, "",
+        0, 2, "amplitude factor at activation +1 (excited)");
+    num("gestures.emotion.frequency_min", [](Profile& p) -> double& { return p.gestures.emotion_frequency_min; }, "",
+        0, 1, "frequency factor at activation -1");
+    num("gestures.emotion.frequency_max", [](Profile& p) -> double& { return p.gestures.emotion_frequency_max; }, "",
+        0, 1, "frequency factor at activation +1");
+
+    boolean("brows.enabled", [](Profile& p) -> bool& { return p.brows.enabled; }, "raise the eyebrows on prominent vowels");
+    integer("brows.min_level", [](Profile& p) -> int& { return p.brows.min_level; }, "level", 0, 3,
+            "vowels at or above this prominence raise the brows (section 5.1 settled on 2)");
+    num("brows.amount", [](Profile& p) -> double& { return p.brows.amount; }, "", 0, 1,
+        "how far, as a share of the controller's range: the same every time, as in the paper");
+    boolean("brows.pitch_driven", [](Profile& p) -> bool& { return p.brows.pitch_driven; },
+            "scale the amount by the vowel's F0 peak against the utterance (future work of 5.1)");
+    boolean("brows.frowns", [](Profile& p) -> bool& { return p.brows.frowns; },
+            "vowels with falling pitch frown (controllers.brow_frown) instead of raising");
+    num("brows.frown_slope_st_per_s", [](Profile& p) -> double& { return p.brows.frown_slope_st_per_s; }, "st/s",
+        -200, 0, "F0 slope at or below which a vowel frowns");
+    num("brows.rise_s", [](Profile& p) -> double& { return p.brows.rise_s; }, "s", 0.01, 2, "time to the raised pose, ending at the vowel peak");
+    num("brows.hold_s", [](Profile& p) -> double& { return p.brows.hold_s; }, "s", 0.01, 2, "time held raised");
+    num("brows.fall_s", [](Profile& p) -> double& { return p.brows.fall_s; }, "s", 0.01, 2, "time to come back down");
+
+    boolean("mouth.enabled", [](Profile& p) -> bool& { return p.mouth.enabled; },
+            "lay a mouth shape over the jaw at each vowel (section 5.4)");
+    num("mouth.amount", [](Profile& p) -> double& { return p.mouth.amount; }, "", 0, 1, "shape weight at a level-3 vowel");
+    boolean("mouth.scale_by_prominence", [](Profile& p) -> bool& { return p.mouth.scale_by_prominence; },
+            "level 0 vowels get a third of the amount, level 3 all of it");
+    boolean("mouth.visemes", [](Profile& p) -> bool& { return p.mouth.visemes; },
+            "choose aa/E/I/O/U from the vowel's formants when controllers.viseme_* are set (beyond the paper)");
+
+    boolean("gaze.enabled", [](Profile& p) -> bool& { return p.gaze.enabled; }, "shift the gaze between focus points (section 5.3)");
+    num("gaze.root_amount", [](Profile& p) -> double& { return p.gaze.root_amount; }, "", 0, 1,
+        "share of time spent on the root point, straight ahead to the viewer (Fukayama's gaze amount, 50 %)");
+    s.push_back({"gaze.points", Type::GazePoints, "", 0, 0, {},
+                 "focus objects: [{\"node\": name} | {\"position\": [x, y, z]}]; none = small aversions around the root",
+                 [](const Profile& p) {
+                     json out = json::array();
+                     for (const GazePoint& g : p.gaze.points)
+                         out.push_back(g.node.empty() ? json{{"position", {g.position.x, g.position.y, g.position.z}}}
+                                                      : json{{"node", g.node}});
+                     return out;
+                 },
+                 [](Profile& p, const JsonValue& v) {
+                     p.gaze.points.clear();
+                     for (const JsonValue& item : v.array()) {
+                         JsonObject obj = item.object();
+                         GazePoint g;
+                         if (obj.has("node") == obj.has("position"))
+                             item.fail("a gaze point needs exactly one of \"node\" or \"position\"");
+                         if (obj.has("node")) g.node = obj.string("node");
+                         else g.position = obj.get("position").vec3();
+                         obj.finish();
+                         p.gaze.points.push_back(g);
+                     }
+                 }});
+    names("gaze.eyes", [](Profile& p) -> std::vector<std::string>& { return p.gaze.eyes; },
+          "eye joints turned by look-at; empty = controllers.look_* morphs");
+    vec3("gaze.forward", [](Profile& p) -> glm::vec3& { return p.gaze.forward; },
+         "the character's facing in scene space: [0, 0, 1] for glTF, [0, 0, -1] for VRM 0.x");
+    s.push_back({"gaze.head_node", Type::String, "", 0, 0, {}, "node that joins in large gaze shifts; \"\" = none",
+                 [](const Profile& p) { return json(p.gaze.head_node); },
+                 [](Profile& p, const JsonValue& v) { p.gaze.head_node = v.string(); }});
+    num("gaze.min_hold_s", [](Profile& p) -> double& { return p.gaze.min_hold_s; }, "s", 0.1, 30, "shortest hold on a point");
+    num("gaze.max_hold_s", [](Profile& p) -> double& { return p.gaze.max_hold_s; }, "s", 0.1, 30, "longest hold on a point");
+    num("gaze.shift_s", [](Profile& p) -> double& { return p.gaze.shift_s; }, "s", 0.01, 0.5, "saccade duration");
+    num("gaze.max_yaw_deg", [](Profile& p) -> double& { return p.gaze.max_yaw_deg; }, "deg", 0, 60, "eye turn limit left/right");
+    num("gaze.max_pitch_deg", [](Profile& p) -> double& { return p.gaze.max_pitch_deg; }, "deg", 0, 60, "eye turn limit up/down");
+    num("gaze.aversion_yaw_deg", [](Profile& p) -> double& { return p.gaze.aversion_yaw_deg; }, "deg", 0, 60,
+        "spread of gaze aversions left/right when no points are given");
+    num("gaze.aversion_pitch_deg", [](Profile& p) -> double& { return p.gaze.aversion_pitch_deg; }, "deg", 0, 60,
+        "spread of gaze aversions up/down");
+    num("gaze.head_follow", [](Profile& p) -> double& { return p.gaze.head_follow; }, "", 0, 1,
+        "share of a large shift the head joins in with");
+    num("gaze.head_follow_above_deg", [](Profile& p) -> double& { return p.gaze.head_follow_above_deg; }, "deg", 0, 90,
+        "shifts larger than this move the head");
+    num("gaze.snap_to_vowel_s", [](Profile& p) -> double& { return p.gaze.snap_to_vowel_s; }, "s", 0, 2,
+        "a shift moves to a vowel onset this close, so gaze changes are timed relative to vowels");
 
     num("bake.rotation_tolerance_deg", [](Profile& p) -> double& { return p.bake.rotation_tolerance_deg; }, "deg",
         0, 10, "largest rotation error key reduction may introduce (local extrema are always kept)");
@@ -251,7 +571,12 @@ std::string describe_range(const KeySpec& k) {
         break;
     case Type::Bool: out << "true | false"; break;
     case Type::String: out << "non-empty text"; break;
-    case Type::Controller: out << "null | morph | node"; break;
+    case Type::Controller: out << "null | controller | [controller, ...]"; break;
+    case Type::Names: out << "[name, ...]"; break;
+    case Type::Strokes: out << "{clip: seconds}"; break;
+    case Type::Exclusions: out << "[{head, arms}, ...]"; break;
+    case Type::GazePoints: out << "[{node} | {position}, ...]"; break;
+    case Type::Vec3: out << "[x, y, z]"; break;
     }
     return out.str();
 }
@@ -263,9 +588,38 @@ const char* type_name(Type t) {
     case Type::Integer: return "integer";
     case Type::String: return "string";
     case Type::Choice: return "choice";
-    case Type::Controller: return "controller";
+    case Type::Controller: return "controllers";
+    case Type::Names: return "names";
+    case Type::Strokes: return "object";
+    case Type::Exclusions: return "list";
+    case Type::GazePoints: return "list";
+    case Type::Vec3: return "vector";
     }
     return "";
+}
+
+// Ranges that depend on another key, checked once the whole profile is read.
+void check_relations(const Profile& p, const JsonValue& root) {
+    auto fail = [&root](const std::string& path, const std::string& problem) {
+        root.fail_at(path, problem);
+    };
+    const AnalysisParams& a = p.analysis;
+    if (a.filter.high_hz < a.filter.low_hz + 100)
+        fail("analysis.filter.high_hz", "must be at least 100 Hz above analysis.filter.low_hz");
+    if (a.pitch.ceiling_hz < 2 * a.pitch.floor_hz)
+        fail("analysis.pitch.ceiling_hz", "must be at least twice analysis.pitch.floor_hz");
+    if (a.groups.locution_pause_ms < a.groups.tone_unit_pause_ms)
+        fail("analysis.groups.locution_pause_ms", "must not be shorter than analysis.groups.tone_unit_pause_ms");
+    if (p.gaze.max_hold_s < p.gaze.min_hold_s)
+        fail("gaze.max_hold_s", "must not be shorter than gaze.min_hold_s");
+    if (p.gestures.emotion_amplitude_max < p.gestures.emotion_amplitude_min)
+        fail("gestures.emotion.amplitude_max", "must not be below gestures.emotion.amplitude_min");
+    if (p.gestures.emotion_frequency_max < p.gestures.emotion_frequency_min)
+        fail("gestures.emotion.frequency_max", "must not be below gestures.emotion.frequency_min");
+    if (!(a.prominence.level1_k <= a.prominence.level2_k && a.prominence.level2_k <= a.prominence.level3_k))
+        fail("analysis.prominence.level3_k", "level1_k <= level2_k <= level3_k must hold");
+    if (a.vowels.max_duration_ms <= a.vowels.min_duration_ms)
+        fail("analysis.vowels.max_duration_ms", "must be longer than analysis.vowels.min_duration_ms");
 }
 
 }  // namespace
@@ -273,7 +627,13 @@ const char* type_name(Type t) {
 Profile parse_profile(const std::string& json_text, const std::string& source_name) {
     const JsonDocument doc = JsonDocument::parse(json_text, source_name, ErrorKind::Profile);
     Profile profile;
+    // The preset is the base every other analysis key overrides, wherever it appears in the file.
+    const auto& root = doc.root().raw();
+    if (root.is_object() && root.contains("analysis") && root["analysis"].is_object() &&
+        root["analysis"].value("preset", std::string()) == "paper")
+        profile.analysis = paper_analysis_params();
     parse_section(profile, doc.root(), "");
+    check_relations(profile, doc.root());
     return profile;
 }
 
@@ -290,16 +650,51 @@ void check_profile_against_rig(const Profile& profile, const Rig& rig) {
         for (const std::string& t : m.target_names)
             if (std::find(morph_names.begin(), morph_names.end(), t) == morph_names.end()) morph_names.push_back(t);
 
-    for (const Controller* c : {&profile.controllers.jaw, &profile.controllers.blink_left,
-                                &profile.controllers.blink_right}) {
-        if (c->kind == Controller::Kind::Morph && rig.morph_target_users(c->target).empty())
-            problems.push_back(c->json_path + ".morph: the rig has no morph target \"" + c->target + "\"" +
-                               suggestion(c->target, morph_names));
-        if ((c->kind == Controller::Kind::NodeRotation || c->kind == Controller::Kind::NodeTranslation) &&
-            rig.find_node(c->target) < 0)
-            problems.push_back(c->json_path + ".node: the rig has no node \"" + c->target + "\"" +
-                               suggestion(c->target, node_names));
+    std::vector<std::string> clip_names;
+    for (const RigClip& c : rig.clips) clip_names.push_back(c.name);
+    auto need_node = [&](const std::string& name, const std::string& path) {
+        if (rig.find_node(name) < 0)
+            problems.push_back(path + ": the rig has no node \"" + name + "\"" + suggestion(name, node_names));
+    };
+    auto need_clip = [&](const std::string& name, const std::string& path) {
+        if (rig.find_clip(name) < 0)
+            problems.push_back(path + ": the rig has no clip \"" + name + "\"" + suggestion(name, clip_names));
+    };
+
+    const Controllers& cs = profile.controllers;
+    for (const ControllerList* list : {&cs.jaw, &cs.blink_left, &cs.blink_right, &cs.brow_raise, &cs.brow_frown,
+                                       &cs.mouth_shape, &cs.viseme_aa, &cs.viseme_E, &cs.viseme_I, &cs.viseme_O,
+                                       &cs.viseme_U, &cs.look_up, &cs.look_down, &cs.look_left, &cs.look_right}) {
+        for (const Controller& c : *list) {
+            if (c.kind == Controller::Kind::Morph && rig.morph_target_users(c.target).empty())
+                problems.push_back(c.json_path + ".morph: the rig has no morph target \"" + c.target + "\"" +
+                                   suggestion(c.target, morph_names));
+            if (c.kind == Controller::Kind::NodeRotation || c.kind == Controller::Kind::NodeTranslation)
+                need_node(c.target, c.json_path + ".node");
+        }
     }
+    const std::pair<const char*, const ClipSetParams*> sets[] = {{"head", &profile.gestures.head},
+                                                                 {"body", &profile.gestures.body},
+                                                                 {"arms", &profile.gestures.arms},
+                                                                 {"legs", &profile.gestures.legs}};
+    for (const auto& [name, set] : sets) {
+        const std::string base = std::string("gestures.") + name;
+        for (std::size_t i = 0; i < set->clips.size(); ++i)
+            need_clip(set->clips[i], base + ".clips[" + std::to_string(i) + "]");
+        for (std::size_t i = 0; i < set->nodes.size(); ++i)
+            need_node(set->nodes[i], base + ".nodes[" + std::to_string(i) + "]");
+        for (const auto& [clip, t] : set->strokes) need_clip(clip, base + ".strokes." + clip);
+    }
+    for (std::size_t i = 0; i < profile.gestures.exclusions.size(); ++i) {
+        need_clip(profile.gestures.exclusions[i].first, "gestures.exclusions[" + std::to_string(i) + "].head");
+        need_clip(profile.gestures.exclusions[i].second, "gestures.exclusions[" + std::to_string(i) + "].arms");
+    }
+    for (std::size_t i = 0; i < profile.gaze.eyes.size(); ++i)
+        need_node(profile.gaze.eyes[i], "gaze.eyes[" + std::to_string(i) + "]");
+    for (std::size_t i = 0; i < profile.gaze.points.size(); ++i)
+        if (!profile.gaze.points[i].node.empty())
+            need_node(profile.gaze.points[i].node, "gaze.points[" + std::to_string(i) + "].node");
+    if (!profile.gaze.head_node.empty()) need_node(profile.gaze.head_node, "gaze.head_node");
     if (problems.empty()) return;
     std::string message = "profile does not fit rig " + rig.source.string() + ":";
     for (const std::string& p : problems) message += "\n  " + p;

@@ -1,16 +1,26 @@
 #include "promanim/schedule.hpp"
 
+#include <map>
 #include <sstream>
 
 namespace promanim {
 
-Schedule schedule_behaviour(const SpeechAnalysis& analysis, const Profile& profile, std::uint64_t seed) {
+Schedule schedule_behaviour(const SpeechAnalysis& analysis, const Rig& rig, const Profile& profile, std::uint64_t seed) {
+    const Controllers& c = profile.controllers;
     Schedule schedule;
     schedule.duration_s = analysis.duration_s;
-    if (profile.lipsync.enabled && profile.controllers.jaw.driven())
-        schedule.jaw_open = schedule_jaw(analysis, profile.lipsync);
-    if (profile.blinks.enabled && (profile.controllers.blink_left.driven() || profile.controllers.blink_right.driven()))
+    if (profile.lipsync.enabled && driven(c.jaw)) schedule.jaw_open = schedule_jaw(analysis, profile.lipsync);
+    if (profile.blinks.enabled && (driven(c.blink_left) || driven(c.blink_right)))
         schedule.blinks = schedule_blinks(analysis.duration_s, profile.blinks, seed);
+    schedule.clips = schedule_gestures(analysis, rig, profile.gestures, seed);
+    if (driven(c.brow_raise) || (profile.brows.frowns && driven(c.brow_frown)))
+        schedule.brows = schedule_brows(analysis, profile.brows);
+    const bool have_visemes = driven(c.viseme_aa) && driven(c.viseme_E) && driven(c.viseme_I) && driven(c.viseme_O) &&
+                              driven(c.viseme_U);
+    if (driven(c.mouth_shape) || have_visemes) schedule.mouth = schedule_mouth(analysis, profile.mouth, have_visemes);
+    if (!profile.gaze.eyes.empty() || driven(c.look_up) || driven(c.look_down) || driven(c.look_left) ||
+        driven(c.look_right))
+        schedule.gaze = schedule_gaze(analysis, rig, profile.gaze, seed);
     return schedule;
 }
 
@@ -22,6 +32,7 @@ std::vector<std::string> validate(const Schedule& schedule) {
         (out << ... << parts);
         problems.push_back(out.str());
     };
+    const double end = schedule.duration_s + 1e-6;
     for (std::size_t i = 0; i < schedule.jaw_open.values.size(); ++i) {
         const float v = schedule.jaw_open.values[i];
         if (!(v >= 0.0f && v <= 1.0f)) report("jaw_open[", i, "] = ", v, " is outside [0, 1]");
@@ -29,12 +40,35 @@ std::vector<std::string> validate(const Schedule& schedule) {
     double previous_end = 0.0;
     for (std::size_t i = 0; i < schedule.blinks.size(); ++i) {
         const BlinkEvent& b = schedule.blinks[i];
-        const double end = b.start_s + b.close_s + b.open_s;
+        const double blink_end = b.start_s + b.close_s + b.open_s;
         if (b.start_s < previous_end) report("blink ", i, " starts at ", b.start_s, " s before the previous one ends");
-        if (end > schedule.duration_s + 1e-9) report("blink ", i, " ends at ", end, " s, after the audio");
+        if (blink_end > end) report("blink ", i, " ends at ", blink_end, " s, after the audio");
         if (b.close_s <= 0.0 || b.open_s <= 0.0) report("blink ", i, " has a non-positive phase");
-        previous_end = end;
+        previous_end = blink_end;
     }
+    std::map<std::string, double> set_end;
+    for (std::size_t i = 0; i < schedule.clips.size(); ++i) {
+        const ClipEvent& c = schedule.clips[i];
+        if (!(c.start_s >= -1e-9 && c.end_s <= end && c.start_s < c.end_s))
+            report("clip ", i, " (", c.clip, ") spans ", c.start_s, "-", c.end_s, " s, outside the audio");
+        if (!(c.stroke_s >= c.start_s - 1e-9 && c.stroke_s <= c.end_s + 1e-9))
+            report("clip ", i, " (", c.clip, ") has its stroke outside the clip");
+        if (c.speed <= 0.0) report("clip ", i, " has speed ", c.speed);
+        auto [it, inserted] = set_end.try_emplace(c.set, -1.0);
+        if (c.start_s < it->second - 1e-9) report("clip ", i, " (", c.clip, ") overlaps the previous ", c.set, " clip");
+        it->second = c.end_s;
+    }
+    for (std::size_t i = 0; i < schedule.brows.size(); ++i) {
+        const BrowEvent& b = schedule.brows[i];
+        if (!(b.start_s < b.peak_s && b.peak_s < b.end_s && b.end_s <= end)) report("brow event ", i, " is malformed");
+        if (!(b.amount >= 0.0 && b.amount <= 1.0)) report("brow event ", i, " amount outside [0, 1]");
+    }
+    for (std::size_t i = 0; i < schedule.mouth.size(); ++i) {
+        const MouthEvent& m = schedule.mouth[i];
+        if (!(m.start_s < m.peak_s && m.peak_s < m.end_s && m.end_s <= end)) report("mouth event ", i, " is malformed");
+    }
+    for (std::size_t i = 1; i < schedule.gaze.size(); ++i)
+        if (schedule.gaze[i].start_s < schedule.gaze[i - 1].start_s) report("gaze shift ", i, " is out of order");
     return problems;
 }
 

@@ -1,0 +1,82 @@
+// promanim analyze speech.wav -o tags.json [--format csv,textgrid,audacity] [--profile p.json]
+// Writes the stress-tagging framework (section 2.1) in the formats speech people open.
+#include <iostream>
+
+#include "cli/commands.hpp"
+#include "promanim/analysis.hpp"
+#include "promanim/audio.hpp"
+#include "promanim/error.hpp"
+#include "promanim/gltf_writer.hpp"
+#include "promanim/pipeline.hpp"
+#include "promanim/profile.hpp"
+
+namespace promanim::cli {
+
+namespace {
+
+struct AnalyzeOptions {
+    std::string audio, output, profile;
+    std::vector<std::string> formats;
+    bool quiet = false;
+};
+
+struct FormatInfo {
+    const char* name;
+    TagFormat format;
+    const char* extension;
+};
+
+constexpr FormatInfo kFormats[] = {
+    {"json", TagFormat::Json, ".json"},
+    {"csv", TagFormat::Csv, ".csv"},
+    {"textgrid", TagFormat::TextGrid, ".TextGrid"},
+    {"audacity", TagFormat::Audacity, ".labels.txt"},
+};
+
+int analyze(const AnalyzeOptions& o) {
+    const std::filesystem::path audio_path(o.audio);
+    const std::filesystem::path json_path(o.output);
+    std::vector<std::pair<std::filesystem::path, TagFormat>> outputs{{json_path, TagFormat::Json}};
+    for (const std::string& f : o.formats)
+        for (const FormatInfo& info : kFormats)
+            if (f == info.name && info.format != TagFormat::Json)
+                outputs.emplace_back(json_path.parent_path() / (json_path.stem().string() + info.extension), info.format);
+
+    std::vector<std::filesystem::path> inputs{audio_path};
+    if (!o.profile.empty()) inputs.emplace_back(o.profile);
+    for (const auto& out : outputs) check_output_path(out.first, inputs);
+
+    const Profile profile = o.profile.empty() ? Profile{} : load_profile(o.profile);
+    const Audio audio = decode_audio(audio_path, profile.decode);
+    const SpeechAnalysis analysis = analyse_speech(audio, profile.analysis);
+    for (const auto& [path, format] : outputs)
+        write_file_atomically(path, export_tags(analysis, format, audio_path.filename().string()));
+    if (!o.quiet) {
+        for (const std::string& w : analysis.warnings) std::cerr << "promanim: warning: " << w << "\n";
+        std::size_t level3 = 0;
+        for (const Vowel& v : analysis.vowels) level3 += v.prominence == 3;
+        std::cout << "wrote " << json_path.string() << " (" << analysis.vowels.size() << " vowels, " << level3
+                  << " at level 3, " << analysis.tone_units.size() << " tone units, " << analysis.locution_groups.size()
+                  << " locution groups)\n";
+        for (std::size_t i = 1; i < outputs.size(); ++i) std::cout << "wrote " << outputs[i].first.string() << "\n";
+    }
+    return 0;
+}
+
+}  // namespace
+
+Command add_analyze_command(CLI::App& root) {
+    auto* app = root.add_subcommand("analyze", "write the vowel stress tags (section 2.1) of a speech file");
+    auto o = std::make_shared<AnalyzeOptions>();
+    app->add_option("audio", o->audio, "speech recording")->required();
+    app->add_option("-o,--output", o->output, "tags as JSON (schema in docs/analysis.md)")->required();
+    app->add_option("--format", o->formats,
+                    "also write csv, textgrid (Praat) and/or audacity (label track) beside the JSON, e.g. --format csv,textgrid")
+        ->delimiter(',')
+        ->check(CLI::IsMember({"json", "csv", "textgrid", "audacity"}));
+    app->add_option("--profile", o->profile, "profile whose decode.* and analysis.* keys to use (default: defaults)");
+    app->add_flag("-q,--quiet", o->quiet, "print nothing but errors");
+    return {app, [o] { return analyze(*o); }};
+}
+
+}  // namespace promanim::cli

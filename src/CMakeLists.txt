@@ -36,6 +36,10 @@ add_library(promanim_core STATIC
   gltf/read_rig.cpp
   gltf/write_gltf.cpp
   pipeline/run_pipeline.cpp
+  rigmap/conventions.cpp
+  rigmap/map_roles.cpp
+  rigmap/make_profile.cpp
+  rigmap/describe_rig.cpp
 )
 target_include_directories(promanim_core PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(promanim_core PRIVATE ${PROMANIM_WARNINGS})
@@ -50,6 +54,8 @@ add_executable(promanim
   cli/analyze_command.cpp
   cli/bake_command.cpp
   cli/reference_profile_command.cpp
+  cli/inspect_command.cpp
+  cli/init_profile_command.cpp
 )
 target_compile_options(promanim PRIVATE ${PROMANIM_WARNINGS})
 target_include_directories(promanim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

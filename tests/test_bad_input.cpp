@@ -190,7 +190,7 @@ TEST_CASE("bad audio inputs are refused or accepted as documented", "[bad-input]
     write_sparse_silence(dir / "ten_hours.wav", 36000.0);
     const auto t0 = std::chrono::steady_clock::now();
     refuse("10-hour audio over the default 4-hour cap", dir / "ten_hours.wav", 3,
-           {"36000.000 s long", "over the limit of 14400.000 s"});
+           {"36000.000 s long", "over the limit of 14400.000 s", "--max-audio-seconds"});
     CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::seconds(20));
     test::write_wav_pcm16(dir / "three_s.wav", tone(3.0, 16000), 16000);
     refuse("audio over --max-audio-seconds", dir / "three_s.wav", 3, {"over the limit of 2.000 s"},

@@ -367,3 +367,47 @@ TEST_CASE("a schedule survives its JSON form exactly", "[schedule]") {
         "blinks": [], "brows": [], "mouth": [], "gaze": []})", "s.json"),
                       Catch::Contains("s.json: clips[0].set"));
 }
+
+TEST_CASE("the jaw is closed inside pauses and follows the amplitude envelope", "[schedule]") {
+    // Bursts of varying loudness and length separated by pauses of 0.25-0.6 s.
+    Random rng(1, "jaw-test");
+    Audio a;
+    a.sample_rate_hz = 16000;
+    std::vector<std::pair<double, double>> pauses;
+    double t = 0.0;
+    for (int b = 0; b < 60; ++b) {
+        const double pause = rng.uniform(0.25, 0.6), on = rng.uniform(0.2, 0.8), gain = rng.uniform(0.1, 0.6);
+        pauses.emplace_back(t, t + pause);
+        t += pause;
+        const auto first = static_cast<std::size_t>(t * 16000), n = static_cast<std::size_t>(on * 16000);
+        a.samples.resize(first + n, 0.0f);
+        for (std::size_t i = 0; i < n; ++i)
+            a.samples[first + i] = static_cast<float>(gain * std::sin(2 * std::numbers::pi * 180.0 * double(i) / 16000) *
+                                                      (0.6 + 0.4 * std::sin(2 * std::numbers::pi * 5.0 * double(i) / 16000)));
+        t += on;
+    }
+    const SpeechAnalysis analysis = analyse(a);
+    const Contour jaw = schedule_jaw(analysis, LipSyncParams{});
+
+    // Closed (below 5 % of the range) inside pauses, away from the 50 ms the smoothed jaw takes to
+    // close and open at their edges.
+    std::size_t inside = 0, closed = 0;
+    for (const auto& [start, end] : pauses)
+        for (double x = start + 0.05; x < end - 0.05; x += 0.01) {
+            ++inside;
+            closed += jaw.sample(x) < 0.05f;
+        }
+    INFO(closed << " of " << inside << " pause frames closed");
+    CHECK(static_cast<double>(closed) >= 0.95 * static_cast<double>(inside));
+
+    // Correlation with the linear RMS envelope over the whole file.
+    double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+    const auto n = static_cast<double>(jaw.values.size());
+    for (std::size_t i = 0; i < jaw.values.size(); ++i) {
+        const double x = std::pow(10.0, analysis.rms_db.values[i] / 20.0), y = jaw.values[i];
+        sx += x, sy += y, sxx += x * x, syy += y * y, sxy += x * y;
+    }
+    const double r = (n * sxy - sx * sy) / std::sqrt((n * sxx - sx * sx) * (n * syy - sy * sy));
+    INFO("correlation " << r);
+    CHECK(r >= 0.8);
+}

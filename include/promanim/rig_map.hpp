@@ -84,6 +84,9 @@ struct RigMap {
     int node(Role r) const { return roles[static_cast<std::size_t>(r)]; }
 };
 
+// Whether map.face maps controllers.<key> onto anything.
+bool driven_face(const RigMap& map, const std::string& key);
+
 // Maps joints (VRM humanoid bones, then names, then the skeleton's structure) and face roles.
 RigMap map_rig(const Rig& rig, const VrmInfo& vrm);
 

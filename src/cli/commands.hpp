@@ -23,6 +23,11 @@ Command add_analyze_command(CLI::App& root);
 // promanim reference-profile [--markdown]
 Command add_reference_profile_command(CLI::App& root);
 
+// promanim inspect char.glb [--json]
+Command add_inspect_command(CLI::App& root);
+// promanim init-profile --rig char.glb -o p.json
+Command add_init_profile_command(CLI::App& root);
+
 // promanim bake --schedule s.json --rig char.glb --profile p.json -o out.glb
 Command add_bake_command(CLI::App& root);
 

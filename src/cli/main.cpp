@@ -35,6 +35,8 @@ int run(int argc, char** argv) {
         promanim::cli::add_analyze_command(app),
         promanim::cli::add_bake_command(app),
         promanim::cli::add_reference_profile_command(app),
+        promanim::cli::add_inspect_command(app),
+        promanim::cli::add_init_profile_command(app),
     };
     const promanim::cli::Command animate = promanim::cli::add_animate_command(app);
 

@@ -287,7 +287,9 @@ Audio decode_audio(const std::filesystem::path& path, const DecodeParams& params
     const auto max_frames = static_cast<sf_count_t>(std::floor(params.max_duration_s * rate));
     const std::string limit_text = "over the limit of " + format_seconds(params.max_duration_s) +
                                    "; split it into shorter files (e.g. `sox IN part.wav trim 0 "
-                                   "3600 : newfile : restart`) or raise the duration limit";
+                                   "3600 : newfile : restart`) or raise the limit with "
+                                   "--max-audio-seconds (profile: decode.max_duration_s)";
+    // The message names the flag that raises the cap (docs/security.md, "Limits").
     if (frames_known && info.frames > max_frames)
         fail(path, "is " + format_seconds(static_cast<double>(info.frames) / rate) + " long, " +
                        limit_text);

@@ -1,0 +1,266 @@
+// Writes a starting profile from a RigMap: face controllers, the character sets' clips and masks
+// (section 4: head, body, arms, legs), gaze, and "$notes" for everything that could not be mapped.
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <set>
+
+#include <glm/gtc/quaternion.hpp>
+#include <nlohmann/json.hpp>
+
+#include "promanim/rig_map.hpp"
+
+namespace promanim {
+
+namespace {
+
+using json = nlohmann::ordered_json;
+
+enum class Set { Head, Body, Arms, Legs, None, Unknown };
+const char* set_name(Set s) {
+    switch (s) {
+    case Set::Head: return "head";
+    case Set::Body: return "body";
+    case Set::Arms: return "arms";
+    case Set::Legs: return "legs";
+    default: return "none";
+    }
+}
+
+std::vector<std::string> clip_words(const std::string& name) {
+    std::vector<std::string> words;
+    std::string cur;
+    for (std::size_t i = 0; i < name.size(); ++i) {
+        const auto c = static_cast<unsigned char>(name[i]);
+        const bool sep = !std::isalnum(c);
+        const bool camel = !cur.empty() && std::isupper(c) && std::islower(static_cast<unsigned char>(cur.back()));
+        if ((sep || camel) && !cur.empty()) {
+            words.push_back(cur);
+            cur.clear();
+        }
+        if (!sep) cur.push_back(static_cast<char>(std::tolower(c)));
+    }
+    if (!cur.empty()) words.push_back(cur);
+    return words;
+}
+
+// The set a clip's name asks for: the first word that names one ("arms_head_scratch" -> arms).
+Set set_by_name(const std::string& clip) {
+    static const std::pair<Set, std::vector<std::string>> kWords[] = {
+        {Set::None, {"walk", "walking", "run", "running", "jump", "jumping", "death", "die", "dead", "dance", "dancing",
+                     "sit", "sitting", "stand", "standing", "idle", "attack", "punch", "fall", "crouch", "swim", "fly",
+                     "tpose", "pose", "bind"}},
+        {Set::Head, {"yes", "no", "nod", "nodding", "shake", "head", "tilt", "headnod", "headshake"}},
+        {Set::Arms, {"wave", "waving", "thumbs", "thumb", "arm", "arms", "hand", "hands", "beat", "point", "pointing",
+                     "gesture", "clap", "shrug", "scratch"}},
+        {Set::Legs, {"step", "foot", "feet", "leg", "legs", "stance", "weight"}},
+        {Set::Body, {"lean", "shift", "body", "torso", "sway", "posture", "bow"}},
+    };
+    for (const std::string& w : clip_words(clip))
+        for (const auto& [set, words] : kWords)
+            if (std::find(words.begin(), words.end(), w) != words.end()) return set;
+    return Set::Unknown;
+}
+
+// How far a channel moves within the clip: the largest rotation (deg) from its first key, or the
+// largest translation from its first key relative to the node's rest offset from its parent.
+bool channel_moves(const Rig& rig, const ClipChannel& ch) {
+    if (ch.times.size() < 2 || ch.components == 0) return false;
+    const std::size_t keys = ch.values.size() / ch.components;
+    if (ch.path == TrackPath::Rotation && ch.components == 4) {
+        const glm::quat q0(ch.values[3], ch.values[0], ch.values[1], ch.values[2]);
+        for (std::size_t k = 1; k < keys; ++k) {
+            const float* v = &ch.values[k * 4];
+            const float d = std::abs(glm::dot(glm::normalize(q0), glm::normalize(glm::quat(v[3], v[0], v[1], v[2]))));
+            if (2.0 * std::acos(std::min(1.0f, d)) > glm::radians(3.0)) return true;
+        }
+    } else if (ch.path == TrackPath::Translation && ch.components == 3) {
+        const float scale = std::max(1e-6f, glm::length(rig.nodes[static_cast<std::size_t>(ch.node)].translation));
+        for (std::size_t k = 1; k < keys; ++k) {
+            const glm::vec3 d(ch.values[k * 3] - ch.values[0], ch.values[k * 3 + 1] - ch.values[1],
+                              ch.values[k * 3 + 2] - ch.values[2]);
+            if (glm::length(d) > 0.05f * scale) return true;
+        }
+    }
+    return false;
+}
+
+void add_descendant_joints(const Rig& rig, int n, std::vector<int>& out) {
+    for (int c : rig.nodes[static_cast<std::size_t>(n)].children)
+        if (rig.nodes[static_cast<std::size_t>(c)].is_joint) {
+            out.push_back(c);
+            add_descendant_joints(rig, c, out);
+        }
+}
+
+json controller_json(const FaceRole& role) {
+    if (role.channels.empty()) return nullptr;
+    json list = json::array();
+    for (const FaceChannel& c : role.channels) {
+        json j = json::object();
+        if (c.kind == FaceChannel::Kind::Morph) {
+            j["morph"] = c.target;
+            j["max"] = std::round(c.max * 1000.0) / 1000.0;
+        } else {
+            j["node"] = c.target;
+            j["channel"] = "rotation";
+            j["axis"] = json::array({c.axis[0], c.axis[1], c.axis[2]});
+            j["min"] = 0.0;
+            j["max"] = c.max;
+        }
+        list.push_back(j);
+    }
+    return list.size() == 1 ? list[0] : list;
+}
+
+}  // namespace
+
+std::string make_profile_json(const Rig& rig, const RigMap& map, const std::string& rig_file) {
+    std::vector<std::string> notes = map.notes;
+    auto nameable = [&rig](int n) {
+        return n >= 0 && !rig.nodes[static_cast<std::size_t>(n)].name.empty() &&
+               rig.find_node(rig.nodes[static_cast<std::size_t>(n)].name) == n;
+    };
+    auto name_of = [&rig](int n) { return rig.nodes[static_cast<std::size_t>(n)].name; };
+
+    json root = json::object();
+    root["$comment"] = "Generated by `promanim init-profile` from " + rig_file +
+                       ". Edit freely: keys not listed keep the defaults of profiles/reference.json (docs/profile.md); "
+                       "keys starting with '$' are comments.";
+    root["$conventions"] = map.conventions;
+    json roles = json::object();
+    for (std::size_t r = 0; r < kRoleCount; ++r) {
+        const int n = map.roles[r];
+        roles[to_string(static_cast<Role>(r))] =
+            n < 0 ? std::string("not mapped")
+                  : (rig.nodes[static_cast<std::size_t>(n)].name.empty() ? "node " + std::to_string(n)
+                                                                         : name_of(n)) + " (" + map.how[r] + ")";
+    }
+    root["$roles"] = roles;
+    root["version"] = 1;
+    root["animation"] = {{"name", "promanim"}};
+
+    json controllers = json::object();
+    for (const FaceRole& f : map.face) {
+        if (!f.source.empty()) controllers["$" + f.key] = f.source + (f.fallback ? " (fallback)" : "");
+        controllers[f.key] = controller_json(f);
+    }
+    root["controllers"] = controllers;
+
+    // Masks from the role map (section 4's character sets).
+    std::vector<int> masks[4];
+    auto add_roles = [&](Set s, std::initializer_list<Role> rs) {
+        for (Role r : rs)
+            if (const int n = map.node(r); n >= 0) masks[static_cast<int>(s)].push_back(n);
+    };
+    add_roles(Set::Head, {Role::Neck, Role::Head});
+    add_roles(Set::Body, {Role::Hips, Role::Spine, Role::Chest});
+    add_roles(Set::Arms, {Role::ShoulderL, Role::UpperArmL, Role::LowerArmL, Role::HandL, Role::ShoulderR,
+                          Role::UpperArmR, Role::LowerArmR, Role::HandR});
+    add_roles(Set::Legs, {Role::UpperLegL, Role::LowerLegL, Role::FootL, Role::UpperLegR, Role::LowerLegR, Role::FootR});
+    // Fingers move with the arms (a wave, a thumbs-up): every joint below the hand, or below the
+    // forearm when no hand joint is mapped.
+    for (const auto& [hand, fore] : {std::pair{Role::HandL, Role::LowerArmL}, {Role::HandR, Role::LowerArmR}}) {
+        const int from = map.node(hand) >= 0 ? map.node(hand) : map.node(fore);
+        if (from >= 0) add_descendant_joints(rig, from, masks[static_cast<int>(Set::Arms)]);
+    }
+    std::vector<std::string> mask_names[4];
+    std::set<int> in_set[4];
+    for (int s = 0; s < 4; ++s) {
+        std::set<int> seen;
+        for (int n : masks[s])
+            if (seen.insert(n).second && nameable(n)) {
+                mask_names[s].push_back(name_of(n));
+                in_set[s].insert(n);
+            }
+    }
+
+    std::vector<std::string> clips[4];
+    for (const RigClip& clip : rig.clips) {
+        const std::string label = "clip \"" + clip.name + "\"";
+        if (clip.name.empty()) {
+            notes.push_back("an unnamed clip cannot be named by a profile: not assigned");
+            continue;
+        }
+        if (rig.find_clip(clip.name) != static_cast<int>(&clip - rig.clips.data())) {
+            notes.push_back(label + ": another clip has the same name and comes first: not assigned");
+            continue;
+        }
+        if (clip.unavailable_reason) {
+            notes.push_back(label + " cannot be sampled (" + *clip.unavailable_reason + "): not assigned");
+            continue;
+        }
+        bool moves[4] = {false, false, false, false};
+        for (const ClipChannel& ch : clip.channels) {
+            if (ch.path == TrackPath::Weights || !channel_moves(rig, ch)) continue;
+            for (int s = 0; s < 4; ++s)
+                if (in_set[s].count(ch.node)) moves[s] = true;
+        }
+        const int moved = moves[0] + moves[1] + moves[2] + moves[3];
+        const Set by_name = set_by_name(clip.name);
+        Set chosen = Set::Unknown;
+        if (by_name == Set::None) {
+            notes.push_back(label + ": a locomotion, idle or whole-body action by its name: not assigned to a set");
+            continue;
+        }
+        if (by_name != Set::Unknown) {
+            if (mask_names[static_cast<int>(by_name)].empty()) {
+                notes.push_back(label + " is a " + set_name(by_name) + " clip by its name, but no " + set_name(by_name) +
+                                " joints are mapped: not assigned");
+                continue;
+            }
+            if (!moves[static_cast<int>(by_name)]) {
+                notes.push_back(label + " is a " + set_name(by_name) + " clip by its name but does not move the " +
+                                set_name(by_name) + " joints: not assigned");
+                continue;
+            }
+            chosen = by_name;
+        } else if (moved == 1) {
+            for (int s = 0; s < 4; ++s)
+                if (moves[s]) chosen = static_cast<Set>(s);
+        } else {
+            notes.push_back(label + (moved == 0 ? ": moves none of the mapped joints" : ": moves several character sets (whole body)") +
+                            "; its name does not say which set: not assigned");
+            continue;
+        }
+        clips[static_cast<int>(chosen)].push_back(clip.name);
+    }
+
+    json gestures = json::object();
+    for (int s = 0; s < 4; ++s) {
+        const char* name = set_name(static_cast<Set>(s));
+        json set = json::object();
+        if (!clips[s].empty()) set["$clips"] = "assigned by clip name and the joints each clip moves";
+        set["clips"] = clips[s];
+        if (!mask_names[s].empty()) set["$nodes"] = "mask from the role map";
+        set["nodes"] = mask_names[s];
+        if (clips[s].empty())
+            notes.push_back(std::string("gestures.") + name + ".clips is empty: no clip of the rig fits this set" +
+                            (s == 0 ? " (no head nods: add head clips to the rig, or list them here)" : ""));
+        gestures[name] = set;
+    }
+    root["gestures"] = gestures;
+
+    json gaze = json::object();
+    json eyes = json::array();
+    for (Role r : {Role::EyeL, Role::EyeR})
+        if (const int n = map.node(r); nameable(n)) eyes.push_back(name_of(n));
+    gaze["eyes"] = eyes;
+    if (nameable(map.node(Role::Head))) gaze["head_node"] = name_of(map.node(Role::Head));
+    else notes.push_back("gaze.head_node: no nameable head joint; the head does not join gaze shifts");
+    gaze["$forward"] = map.vrm_version == 0 ? "VRM 0.x characters face -Z" : "glTF characters face +Z";
+    gaze["forward"] = json::array({0.0, 0.0, map.vrm_version == 0 ? -1.0 : 1.0});
+    const bool looks = driven_face(map, "look_up") || driven_face(map, "look_down") || driven_face(map, "look_left") ||
+                       driven_face(map, "look_right");
+    if (eyes.empty() && !looks) gaze["$enabled"] = "nothing turns the eyes on this rig (no eye joints, no look shapes)";
+    root["gaze"] = gaze;
+
+    json ordered = json::object();
+    for (const auto& item : root.items()) {
+        ordered[item.key()] = item.value();
+        if (item.key() == "$roles") ordered["$notes"] = notes;
+    }
+    return ordered.dump(2) + "\n";
+}
+
+}  // namespace promanim

@@ -31,9 +31,18 @@ if(PROMANIM_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+option(PROMANIM_FUZZ "Build the libFuzzer targets in fuzz/ (clang only; scripts/fuzz.sh builds them standalone)" OFF)
+if(PROMANIM_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 add_subdirectory(src)
 add_subdirectory(rigs/generator)
 add_subdirectory(bench)
+if(PROMANIM_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 if(PROMANIM_BUILD_TESTS)
   enable_testing()

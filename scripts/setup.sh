@@ -4,17 +4,20 @@
 # Idempotent and non-interactive; when everything is present it only checks, in about a second.
 #   scripts/setup.sh            build + test dependencies
 #   scripts/setup.sh --build    build dependencies only (enough to run promanim)
+#   scripts/setup.sh --fuzz     also clang-14 and libFuzzer (scripts/fuzz.sh)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 build_packages=(build-essential cmake pkg-config libtinygltf-dev libglm-dev libsndfile1-dev libeigen3-dev
                 libcli11-dev catch2 nlohmann-json3-dev libsamplerate0-dev)
 # sox and espeak-ng make test audio, praat is the pitch/intensity oracle, time measures benchmarks,
-# nodejs/npm run the validator.
-test_packages=(sox libsox-fmt-all espeak-ng praat time nodejs npm)
+# parallel runs the batch recipe test, chromium + nodejs/npm run the validator and the report test.
+test_packages=(sox libsox-fmt-all espeak-ng praat time parallel chromium nodejs npm)
+fuzz_packages=(clang-14 libclang-rt-14-dev)
 
 packages=("${build_packages[@]}")
 [[ "${1:-}" == "--build" ]] || packages+=("${test_packages[@]}")
+[[ "${1:-}" == "--fuzz" ]] && packages+=("${fuzz_packages[@]}")
 
 missing=()
 for p in "${packages[@]}"; do
@@ -35,7 +38,7 @@ fi
 if [[ "${1:-}" != "--build" ]]; then
   # npm ci only when the installed tree is missing or older than the lockfile.
   if [[ ! -f node_modules/.package-lock.json || package-lock.json -nt node_modules/.package-lock.json ]]; then
-    echo "setup: npm ci (gltf-validator from package-lock.json)"
+    echo "setup: npm ci (gltf-validator and playwright-core from package-lock.json)"
     npm ci --no-audit --no-fund --loglevel=error >/dev/null
   fi
 fi

@@ -28,6 +28,7 @@ add_library(promanim_core STATIC
   schedule/gestures.cpp
   schedule/face.cpp
   schedule/gaze.cpp
+  schedule/procedural_head.cpp
   schedule/schedule_json.cpp
   bake/tracks.cpp
   bake/bake.cpp
@@ -36,6 +37,10 @@ add_library(promanim_core STATIC
   gltf/read_rig.cpp
   gltf/write_gltf.cpp
   pipeline/run_pipeline.cpp
+  report/render_report.cpp
+  batch/sha256.cpp
+  batch/manifest.cpp
+  batch/run_batch.cpp
   rigmap/conventions.cpp
   rigmap/map_roles.cpp
   rigmap/make_profile.cpp
@@ -53,6 +58,7 @@ add_executable(promanim
   cli/animate_command.cpp
   cli/analyze_command.cpp
   cli/bake_command.cpp
+  cli/batch_command.cpp
   cli/reference_profile_command.cpp
   cli/inspect_command.cpp
   cli/init_profile_command.cpp

@@ -14,6 +14,8 @@ add_executable(promanim_tests
   test_bake.cpp
   test_gltf.cpp
   test_cli.cpp
+  test_batch.cpp
+  test_rigmap.cpp
   test_bad_input.cpp
 )
 target_include_directories(promanim_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
@@ -28,3 +30,14 @@ add_dependencies(promanim_tests promanim promanim-make-rig)
 catch_discover_tests(promanim_tests
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
   PROPERTIES TIMEOUT 300)
+
+# The review page (--report) in a real browser: Debian chromium driven by playwright-core from
+# package-lock.json. Skipped (77) when node, chromium or node_modules/playwright-core is missing.
+find_program(PROMANIM_NODE node)
+if(PROMANIM_NODE)
+  add_test(NAME report_in_chromium
+    COMMAND ${PROMANIM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/test_report.mjs $<TARGET_FILE:promanim> ${PROJECT_SOURCE_DIR})
+else()
+  add_test(NAME report_in_chromium COMMAND sh -c "echo 'SKIP: node is missing'; exit 77")
+endif()
+set_tests_properties(report_in_chromium PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS "batch;browser")

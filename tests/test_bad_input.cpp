@@ -537,9 +537,9 @@ TEST_CASE("SIGINT and SIGTERM leave no partial output and no temporary file", "[
             CHECK(temp_files_in(dir.path()).empty());
         }
     }
-    // Timing on a loaded machine varies; at least some signals must have landed mid-run.
-    CHECK(interrupted >= 1);
-    INFO(interrupted << " interrupted, " << finished << " finished first");
+    // Which of these land mid-run depends on the machine's load, so their count is reported, not
+    // asserted; the early signals above are the ones guaranteed to interrupt a run.
+    WARN(interrupted << " late signals interrupted a run, " << finished << " runs finished first");
 
     // SIGKILL cannot be caught: it may leave the temporary file (named after the output, hidden),
     // never a partial output.

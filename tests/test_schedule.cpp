@@ -411,3 +411,30 @@ TEST_CASE("the jaw is closed inside pauses and follows the amplitude envelope", 
     INFO("correlation " << r);
     CHECK(r >= 0.8);
 }
+
+TEST_CASE("rigs without head clips get procedural nods tilts and turns in the character's frame", "[schedule]") {
+    Rig rig = bundled();
+    Profile p = load_profile(test::bundled_profile());
+    CHECK_FALSE(add_procedural_head(rig, p.gestures, p.gaze.forward));  // the profile lists head clips
+    p.gestures.head.clips.clear();
+    p.gestures.head.nodes.clear();
+    p.gestures.procedural_head.node = "Head";
+    REQUIRE(add_procedural_head(rig, p.gestures, p.gaze.forward));
+    CHECK(p.gestures.head.clips.size() == 5);
+    CHECK(p.gestures.head.nodes == std::vector<std::string>{"Head"});
+    const RigClip& nod = rig.clips[static_cast<std::size_t>(rig.find_clip("promanim:nod"))];
+    REQUIRE(nod.stroke_s);
+    // At the stroke the face points down by the nod angle.
+    const ClipChannel& ch = nod.channels.at(0);
+    const std::size_t apex = 4;  // key 4 of 11 is at 40 %
+    CHECK(ch.times[apex] == Approx(*nod.stroke_s));
+    const glm::quat q(ch.values[4 * apex + 3], ch.values[4 * apex], ch.values[4 * apex + 1], ch.values[4 * apex + 2]);
+    const glm::vec3 face = q * glm::vec3(0, 0, 1);
+    CHECK(glm::degrees(std::asin(-face.y)) == Approx(p.gestures.procedural_head.nod_deg).margin(0.1));
+    const RigClip& turn = rig.clips[static_cast<std::size_t>(rig.find_clip("promanim:turn_left"))];
+    const float* t = &turn.channels.at(0).values[4 * apex];
+    CHECK((glm::quat(t[3], t[0], t[1], t[2]) * glm::vec3(0, 0, 1)).x > 0.1f);  // towards the character's left
+    // They schedule like authored clips.
+    const auto clips = schedule_gestures(synthetic_speech(2), rig, p.gestures, 3);
+    CHECK(std::any_of(clips.begin(), clips.end(), [](const ClipEvent& c) { return c.clip.rfind("promanim:", 0) == 0; }));
+}

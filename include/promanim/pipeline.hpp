@@ -25,6 +25,7 @@ struct RunRequest {
     BufferStorage gltf_buffers = BufferStorage::Sidecar;
     std::optional<std::filesystem::path> tags_out;      // the analysis as JSON (docs/analysis.md)
     std::optional<std::filesystem::path> schedule_out;  // the schedule as JSON (docs/schedule.md)
+    std::optional<std::filesystem::path> report_out;    // the HTML review page (docs/batch.md "Report")
 };
 
 // `promanim bake`: an (edited) schedule instead of audio.

@@ -68,6 +68,16 @@ inline ClipSetParams clip_set(int min_level, double frequency, double min_gap_s,
     return p;
 }
 
+// When the rig has no head clips (section 4.1 needs some), procedural nods, tilts and turns of one joint
+// stand in, built as clips so they are scheduled like the rig's own.
+struct ProceduralHeadParams {
+    std::string node;            // the joint to move; "" = off
+    double nod_deg = 7.0;        // [0, 45] deg, down then back
+    double tilt_deg = 5.0;       // [0, 45] deg, to either side
+    double turn_deg = 8.0;       // [0, 60] deg, to either side
+    double duration_s = 0.9;     // [0.2, 3] s, stroke at 40 %
+};
+
 struct GestureParams {
     // Head on level-3 vowels (the paper's default); body and legs by the frequency slider over all
     // vowels with long blends; arms on level 2 and 3.
@@ -75,6 +85,7 @@ struct GestureParams {
     ClipSetParams body = clip_set(0, 0.05, 2.0, 0.6);
     ClipSetParams arms = clip_set(2, 0.6, 0.4, 0.25);
     ClipSetParams legs = clip_set(0, 0.03, 3.0, 0.6);
+    ProceduralHeadParams procedural_head;
     double head_repeat = 0.6;         // chance the previous head clip repeats within a locution group (Kendon); [0, 1]
     std::vector<std::pair<std::string, std::string>> exclusions;  // (head clip, arm clip) never overlap
     bool emotion = true;              // activation scales amplitude and frequency (beyond the paper)

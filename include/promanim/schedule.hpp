@@ -84,6 +84,12 @@ Contour schedule_jaw(const SpeechAnalysis& analysis, const LipSyncParams& params
 // Section 5.2: spontaneous blinks over [0, duration_s) with the chosen inter-blink interval model.
 std::vector<BlinkEvent> schedule_blinks(double duration_s, const BlinkParams& params, std::uint64_t seed);
 
+// Section 4.1 fallback: appends procedural head clips ("promanim:nod", "promanim:tilt_left",
+// "promanim:tilt_right", "promanim:turn_left", "promanim:turn_right") on params.node to `rig` and lists
+// them in `gestures.head.clips`, when the profile names a node and gives no head clips. Their axes are
+// the character's (gaze.forward, Y up), whatever the joint's own orientation. Returns whether it did.
+bool add_procedural_head(Rig& rig, GestureParams& gestures, const glm::vec3& forward);
+
 // Section 4: clips of every character set on the vowels that call for them.
 std::vector<ClipEvent> schedule_gestures(const SpeechAnalysis& analysis, const Rig& rig, const GestureParams& params,
                                          std::uint64_t seed);

@@ -35,7 +35,7 @@ void print_report(const std::string& output, const RunReport& report, bool quiet
 namespace {
 
 struct AnimateOptions {
-    std::string audio, rig, profile, output, buffers = "sidecar", tags_out, schedule_out;
+    std::string audio, rig, profile, output, buffers = "sidecar", tags_out, schedule_out, report;
     double fps = 0.0;
     std::uint64_t seed = 0;
     double max_audio = 0.0;
@@ -70,6 +70,7 @@ int animate(const AnimateOptions& o) {
     request.gltf_buffers = o.buffers == "embed" ? BufferStorage::Embedded : BufferStorage::Sidecar;
     if (!o.tags_out.empty()) request.tags_out = o.tags_out;
     if (!o.schedule_out.empty()) request.schedule_out = o.schedule_out;
+    if (!o.report.empty()) request.report_out = o.report;
 
     print_report(o.output, run_pipeline(request), o.quiet, o.verbose);
     return 0;
@@ -89,11 +90,12 @@ Command add_animate_command(CLI::App& root) {
     root.add_option("--gltf-buffers", o->buffers, "for .gltf output: 'sidecar' .bin files (default) or 'embed' as data URIs")
         ->check(CLI::IsMember({"sidecar", "embed"}));
     o->max_audio_opt = root.add_option("--max-audio-seconds", o->max_audio, "longest accepted audio (default 14400)")
-                           ->check(CLI::PositiveNumber);
+                           ->check(CLI::Range(0.001, 86400.0));
     root.add_option("--max-rig-bytes", o->rig_limits.max_file_bytes, "largest accepted rig incl. buffers (default 2 GiB)");
     root.add_option("--max-nodes", o->rig_limits.max_nodes, "most nodes accepted in a rig (default 100000)");
     root.add_option("--tags-out", o->tags_out, "also write the analysis (vowel stress tags) as JSON");
     root.add_option("--schedule-out", o->schedule_out, "also write the schedule as JSON, to edit and re-bake with `promanim bake`");
+    root.add_option("--report", o->report, "also write a self-contained HTML review page of the analysis and schedule");
     root.add_flag("-q,--quiet", o->quiet, "print nothing but errors");
     root.add_flag("-v,--verbose", o->verbose, "print warnings, key counts before/after reduction and stage timings");
     return {&root, [o] { return animate(*o); }};

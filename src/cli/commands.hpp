@@ -31,6 +31,9 @@ Command add_init_profile_command(CLI::App& root);
 // promanim bake --schedule s.json --rig char.glb --profile p.json -o out.glb
 Command add_bake_command(CLI::App& root);
 
+// promanim batch jobs.csv|jobs.jsonl | a.wav b.wav ... --rig char.glb --profile p.json -o out/ (docs/batch.md)
+Command add_batch_command(CLI::App& root);
+
 // Warnings, the verbose key counts and timings, and the one-line summary of a finished run.
 void print_report(const std::string& output, const RunReport& report, bool quiet, bool verbose);
 

@@ -34,6 +34,7 @@ int run(int argc, char** argv) {
     std::vector<promanim::cli::Command> commands{
         promanim::cli::add_analyze_command(app),
         promanim::cli::add_bake_command(app),
+        promanim::cli::add_batch_command(app),
         promanim::cli::add_reference_profile_command(app),
         promanim::cli::add_inspect_command(app),
         promanim::cli::add_init_profile_command(app),

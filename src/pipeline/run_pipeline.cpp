@@ -9,6 +9,7 @@
 #include "promanim/bake.hpp"
 #include "promanim/error.hpp"
 #include "promanim/profile.hpp"
+#include "promanim/report.hpp"
 #include "promanim/schedule.hpp"
 #include "profile/json_reader.hpp"
 
@@ -61,11 +62,12 @@ std::vector<std::string> unmet_behaviours(const Profile& p, const Rig& rig) {
         {"head", &p.gestures.head}, {"body", &p.gestures.body}, {"arms", &p.gestures.arms}, {"legs", &p.gestures.legs}};
     for (const auto& [name, set] : sets) {
         if (!set->enabled) continue;
-        if (set->clips.empty()) out.push_back(std::string("no ") + name + " gestures: gestures." + name + ".clips is empty");
+        const bool procedural = set == &p.gestures.head && !p.gestures.procedural_head.node.empty();
+        if (set->clips.empty() && !procedural) out.push_back(std::string("no ") + name + " gestures: gestures." + name + ".clips is empty");
         for (const std::string& clip : set->clips) {
             const int i = rig.find_clip(clip);
             if (i >= 0 && rig.clips[static_cast<std::size_t>(i)].unavailable_reason)
-                out.push_back("gestures." + std::string(name) + ": clip "" + clip + "" is skipped: " +
+                out.push_back("gestures." + std::string(name) + ": clip \"" + clip + "\" is skipped: " +
                               *rig.clips[static_cast<std::size_t>(i)].unavailable_reason);
         }
     }
@@ -99,12 +101,12 @@ Profile load_profile_with(const std::filesystem::path& path, std::optional<doubl
 }
 
 // The stages after scheduling, shared by the main command and `bake`.
-void bake_and_write(const Schedule& schedule, const RigDocument& rig, const Profile& profile,
+void bake_and_write(const Schedule& schedule, const RigDocument& rig, const Rig& scene, const Profile& profile,
                     const std::filesystem::path& output, BufferStorage buffers, RunReport& report, StageClock& clock) {
     check_invariants(validate(schedule), "the schedule");
     report.blinks = schedule.blinks.size();
     report.clips = schedule.clips.size();
-    Tracks tracks = bake(schedule, rig.rig(), profile, profile.animation.fps);
+    Tracks tracks = bake(schedule, scene, profile, profile.animation.fps);
     check_invariants(validate(tracks), "the baked tracks");
     const ReduceStats reduced = reduce_keys(tracks, profile.bake);
     check_invariants(validate(tracks), "the reduced tracks");
@@ -137,7 +139,7 @@ RunReport run_pipeline(const RunRequest& request) {
     StageClock clock(report);
     const std::vector<std::filesystem::path> inputs{request.audio, request.rig, request.profile};
     check_outputs(request.output, request.gltf_buffers, inputs);
-    for (const auto* extra : {&request.tags_out, &request.schedule_out})
+    for (const auto* extra : {&request.tags_out, &request.schedule_out, &request.report_out})
         if (*extra) {
             check_output_path(**extra, inputs);
             if (**extra == request.output)
@@ -165,13 +167,25 @@ RunReport run_pipeline(const RunRequest& request) {
     for (const std::string& w : analysis.warnings) report.warnings.push_back(w);
     clock.lap("analyse");
 
-    const Schedule schedule = schedule_behaviour(analysis, rig.rig(), profile, profile.animation.seed);
+    // Procedural head clips, when asked for, join a working copy of the rig view (the written file is
+    // the untouched source document).
+    Rig scene = rig.rig();
+    if (add_procedural_head(scene, profile.gestures, profile.gaze.forward))
+        report.warnings.push_back("no head clips: procedural nods, tilts and turns on \"" +
+                                  profile.gestures.procedural_head.node + "\" stand in");
+    const Schedule schedule = schedule_behaviour(analysis, scene, profile, profile.animation.seed);
     clock.lap("schedule");
 
-    bake_and_write(schedule, rig, profile, request.output, request.gltf_buffers, report, clock);
+    bake_and_write(schedule, rig, scene, profile, request.output, request.gltf_buffers, report, clock);
     if (request.tags_out)
         write_file_atomically(*request.tags_out, export_tags(analysis, TagFormat::Json, request.audio.filename().string()));
     if (request.schedule_out) write_file_atomically(*request.schedule_out, schedule_to_json(schedule));
+    if (request.report_out)
+        write_file_atomically(*request.report_out,
+                              render_report(audio, analysis, schedule,
+                                            {request.output.filename().string(), request.audio.filename().string(),
+                                             request.rig.filename().string(), request.profile.filename().string(),
+                                             profile.animation.fps, profile.animation.seed}));
     return report;
 }
 
@@ -179,12 +193,14 @@ RunReport run_bake(const BakeRequest& request) {
     RunReport report;
     StageClock clock(report);
     check_outputs(request.output, request.gltf_buffers, {request.schedule, request.rig, request.profile});
-    const Profile profile = load_profile_with(request.profile, request.fps);
+    Profile profile = load_profile_with(request.profile, request.fps);
     report.fps = profile.animation.fps;
     report.seed = profile.animation.seed;
     const RigDocument rig = read_rig(request.rig, request.rig_limits);
     report.warnings = rig.rig().warnings;
     check_profile_against_rig(profile, rig.rig());
+    Rig scene = rig.rig();
+    add_procedural_head(scene, profile.gestures, profile.gaze.forward);
     const std::string name = request.schedule.string();
     const Schedule schedule = schedule_from_json(read_text_file(request.schedule, ErrorKind::Profile, "schedule"), name);
     // An edited schedule is user input: its problems are the user's to fix, not internal errors.
@@ -194,11 +210,11 @@ RunReport run_bake(const BakeRequest& request) {
         throw Error(ErrorKind::Profile, message);
     }
     for (const ClipEvent& c : schedule.clips)
-        if (rig.rig().find_clip(c.clip) < 0)
+        if (scene.find_clip(c.clip) < 0)
             throw Error(ErrorKind::Profile, name + ": clip \"" + c.clip + "\" is not in rig " + request.rig.string());
     report.audio_s = schedule.duration_s;
     clock.lap("read");
-    bake_and_write(schedule, rig, profile, request.output, request.gltf_buffers, report, clock);
+    bake_and_write(schedule, rig, scene, profile, request.output, request.gltf_buffers, report, clock);
     return report;
 }
 

@@ -398,6 +398,19 @@ std::vector<KeySpec> make_schema() {
                          for (const std::string& clip : obj.keys()) strokes.emplace_back(clip, obj.get(clip).number(0, 600));
                      }});
     }
+    s.push_back({"gestures.procedural_head.node", Type::String, "", 0, 0, {},
+                 "joint that nods, tilts and turns procedurally when gestures.head.clips is empty (\"\" = off)",
+                 [](const Profile& p) { return json(p.gestures.procedural_head.node); },
+                 [](Profile& p, const JsonValue& v) { p.gestures.procedural_head.node = v.string(); }});
+    num("gestures.procedural_head.nod_deg", [](Profile& p) -> double& { return p.gestures.procedural_head.nod_deg; },
+        "deg", 0, 45, "procedural nod: down by this much and back");
+    num("gestures.procedural_head.tilt_deg", [](Profile& p) -> double& { return p.gestures.procedural_head.tilt_deg; },
+        "deg", 0, 45, "procedural tilt to either side");
+    num("gestures.procedural_head.turn_deg", [](Profile& p) -> double& { return p.gestures.procedural_head.turn_deg; },
+        "deg", 0, 60, "procedural turn to either side");
+    num("gestures.procedural_head.duration_s",
+        [](Profile& p) -> double& { return p.gestures.procedural_head.duration_s; }, "s", 0.2, 3,
+        "length of one procedural movement (stroke at 40 %)");
     num("gestures.head_repeat", [](Profile& p) -> double& { return p.gestures.head_repeat; }, "", 0, 1,
         "chance that the previous head clip repeats within a locution group (Kendon: the same head movement "
         "recurs within a kinesic unit)");
@@ -695,6 +708,8 @@ void check_profile_against_rig(const Profile& profile, const Rig& rig) {
         if (!profile.gaze.points[i].node.empty())
             need_node(profile.gaze.points[i].node, "gaze.points[" + std::to_string(i) + "].node");
     if (!profile.gaze.head_node.empty()) need_node(profile.gaze.head_node, "gaze.head_node");
+    if (!profile.gestures.procedural_head.node.empty())
+        need_node(profile.gestures.procedural_head.node, "gestures.procedural_head.node");
     if (problems.empty()) return;
     std::string message = "profile does not fit rig " + rig.source.string() + ":";
     for (const std::string& p : problems) message += "\n  " + p;

@@ -56,6 +56,10 @@ Set set_by_name(const std::string& clip) {
         {Set::Legs, {"step", "foot", "feet", "leg", "legs", "stance", "weight"}},
         {Set::Body, {"lean", "shift", "body", "torso", "sway", "posture", "bow"}},
     };
+    // A rest or reference pose is never a gesture, whatever set its name starts with.
+    for (const std::string& w : clip_words(clip))
+        if (w == "pose" || w == "initial" || w == "tpose" || w == "rest" || w == "bind" || w == "reference")
+            return Set::None;
     for (const std::string& w : clip_words(clip))
         for (const auto& [set, words] : kWords)
             if (std::find(words.begin(), words.end(), w) != words.end()) return set;

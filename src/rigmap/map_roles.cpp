@@ -393,7 +393,8 @@ void map_face(const Rig& rig, const VrmInfo& vrm, RigMap& map) {
     // Positive turns about up x forward take the forward direction down: a jaw opens, a lid closes.
     const glm::vec3 open_axis = glm::cross(up, forward);
 
-    FaceRole jaw{.key = "jaw"};
+    FaceRole jaw;
+    jaw.key = "jaw";
     if (from_morphs(s, jaw, {{"jawopen", "mouthopen", "jawdown", "openjaw", "mouthwide"}}, 0.7, "jaw open shape")) {
     } else if (from_expression(s, jaw, {"aa", "a"}, 0.8, vrm_label) ||
                from_morphs(s, jaw, {{"visemeaa", "aa", "ah", "a"}}, 0.6, "open vowel shape")) {
@@ -418,7 +419,8 @@ void map_face(const Rig& rig, const VrmInfo& vrm, RigMap& map) {
     bool both_eyes = false;
     for (const auto& [key, side, vrm_side, joint] :
          {std::tuple{"blink_left", "_l", "blink_l", Role::EyelidL}, std::tuple{"blink_right", "_r", "blink_r", Role::EyelidR}}) {
-        FaceRole b{.key = key};
+        FaceRole b;
+    b.key = key;
         const std::string k1 = std::string("eyeblink") + side, k2 = std::string("blink") + side,
                           k3 = std::string("eyeclose") + side, k4 = std::string("eyeclosed") + side,
                           k5 = std::string("blinkeye") + side;
@@ -449,7 +451,8 @@ void map_face(const Rig& rig, const VrmInfo& vrm, RigMap& map) {
         add(b);
     }
 
-    FaceRole raise{.key = "brow_raise"};
+    FaceRole raise;
+    raise.key = "brow_raise";
     if (s.morph({"browinnerup", "browouterup_l", "browouterup_r"})) {
         if (const std::string* t = s.morph({"browinnerup"})) raise.channels.push_back(morph_channel(*t, 0.8));
         if (const std::string* t = s.morph({"browouterup_l"})) raise.channels.push_back(morph_channel(*t, 0.6));
@@ -468,7 +471,8 @@ void map_face(const Rig& rig, const VrmInfo& vrm, RigMap& map) {
     }
     add(raise);
 
-    FaceRole frown{.key = "brow_frown"};
+    FaceRole frown;
+    frown.key = "brow_frown";
     if (from_morphs(s, frown, {{"browdown_l"}, {"browdown_r"}}, 0.7, "brow down shapes") ||
         from_morphs(s, frown, {{"browdown", "browsdown", "frown", "browfrown", "browlower", "browslower"}}, 0.7,
                     "brow frown shape")) {
@@ -481,7 +485,8 @@ void map_face(const Rig& rig, const VrmInfo& vrm, RigMap& map) {
     }
     add(frown);
 
-    FaceRole mouth{.key = "mouth_shape"};
+    FaceRole mouth;
+    mouth.key = "mouth_shape";
     if (from_morphs(s, mouth, {{"mouthfunnel", "mouthpucker", "mouthround", "mouthoo"}}, 0.8, "rounded mouth shape")) {
     } else if (from_expression(s, mouth, {"ou", "u"}, 0.8, vrm_label) ||
                from_morphs(s, mouth, {{"visemeu", "ou", "uu", "oo", "u"}}, 0.6, "U vowel shape")) {
@@ -507,7 +512,8 @@ void map_face(const Rig& rig, const VrmInfo& vrm, RigMap& map) {
     std::vector<std::string> missing_visemes;
     std::size_t viseme_count = 0;
     for (const Vis& v : visemes) {
-        FaceRole r{.key = v.key};
+        FaceRole r;
+    r.key = v.key;
         bool ok = from_expression(s, r, v.presets, 1.0, vrm_label) ||
                   from_morphs(s, r, {v.oculus}, 0.7, "Oculus/Meta viseme") || from_morphs(s, r, {v.raw}, 0.7, "vowel shape");
         if (!ok) missing_visemes.push_back(v.key);
@@ -536,7 +542,8 @@ void map_face(const Rig& rig, const VrmInfo& vrm, RigMap& map) {
                           {"look_right", {{"eyelookin_l"}, {"eyelookout_r"}}, {"look_r", "eyeslook_r", "eyelook_r", "eyes_r"}, "lookright"}};
     bool any_look = false;
     for (const Look& l : looks) {
-        FaceRole r{.key = l.key};
+        FaceRole r;
+    r.key = l.key;
         if (eyes) {
             add(r);
             continue;

@@ -123,21 +123,6 @@ void write_sparse_silence(const fs::path& path, double seconds) {
     fs::resize_file(path, 44 + static_cast<std::uintmax_t>(bytes));
 }
 
-json minimal_gltf(const std::string& buffer_uri, std::size_t byte_length = 36) {
-    return json{{"asset", {{"version", "2.0"}}},
-                {"scene", 0},
-                {"scenes", json::array({json{{"nodes", json::array({0})}}})},
-                {"nodes", json::array({json{{"name", "Root"}, {"mesh", 0}}})},
-                {"meshes", json::array({json{{"primitives", json::array({json{{"attributes", {{"POSITION", 0}}}}})}}})},
-                {"accessors", json::array({json{{"bufferView", 0},
-                                                {"componentType", 5126},
-                                                {"count", 3},
-                                                {"type", "VEC3"},
-                                                {"min", {0, 0, 0}},
-                                                {"max", {1, 1, 0}}}})},
-                {"bufferViews", json::array({json{{"buffer", 0}, {"byteLength", 36}}})},
-                {"buffers", json::array({json{{"byteLength", byte_length}, {"uri", buffer_uri}}})}};
-}
 
 // 36 bytes: a triangle of floats (0,0,0) (1,0,0) (0,1,0), base64.
 const std::string kTriangleUri =
@@ -247,33 +232,33 @@ TEST_CASE("bad rigs are refused by the command with exit code 4", "[bad-input]")
         expect_refused(label, args_for(audio, dir / name, kProfile, out, extra), 4, p, out);
     };
 
-    refuse_json("glTF with a missing buffer file", "missing_buffer.gltf", minimal_gltf("nothere.bin"),
+    refuse_json("glTF with a missing buffer file", "missing_buffer.gltf", test::minimal_gltf("nothere.bin"),
                 {"nothere.bin", "not found"});
-    json no_data = minimal_gltf("x");
+    json no_data = test::minimal_gltf("x");
     no_data["buffers"][0].erase("uri");
     refuse_json("glTF buffer with no uri outside a GLB", "no_data.gltf", no_data, {"data is missing"});
-    refuse_json("URI with ..", "dotdot.gltf", minimal_gltf("../../etc/passwd"), {"outside the rig's folder"});
-    refuse_json("absolute URI", "absolute.gltf", minimal_gltf("/etc/passwd"), {"absolute path"});
-    refuse_json("non-base64 data URI", "notbase64.gltf", minimal_gltf("data:application/octet-stream;base64,!!!!"),
+    refuse_json("URI with ..", "dotdot.gltf", test::minimal_gltf("../../etc/passwd"), {"outside the rig's folder"});
+    refuse_json("absolute URI", "absolute.gltf", test::minimal_gltf("/etc/passwd"), {"absolute path"});
+    refuse_json("non-base64 data URI", "notbase64.gltf", test::minimal_gltf("data:application/octet-stream;base64,!!!!"),
                 {"invalid base64"});
-    json cyclic = minimal_gltf(kTriangleUri);
+    json cyclic = test::minimal_gltf(kTriangleUri);
     cyclic["nodes"] = json::array({json{{"children", {1}}}, json{{"children", {2}}}, json{{"children", {0}}}});
     refuse_json("cyclic node hierarchy", "cyclic.gltf", cyclic, {"cycle"});
-    json past = minimal_gltf(kTriangleUri);
+    json past = test::minimal_gltf(kTriangleUri);
     past["accessors"][0]["byteOffset"] = 4;
     refuse_json("accessor past its buffer", "past.gltf", past, {"accessor 0", "points past"});
-    json view_past = minimal_gltf(kTriangleUri);
+    json view_past = test::minimal_gltf(kTriangleUri);
     view_past["bufferViews"][0]["byteOffset"] = 32;
     refuse_json("buffer view past its buffer", "view_past.gltf", view_past, {"points past the end of buffer 0"});
-    json morph = minimal_gltf(kTriangleUri);
+    json morph = test::minimal_gltf(kTriangleUri);
     morph["meshes"][0]["primitives"] =
         json::array({json{{"attributes", {{"POSITION", 0}}}, {"targets", json::array({json{{"POSITION", 0}}})}},
                      json{{"attributes", {{"POSITION", 0}}},
                           {"targets", json::array({json{{"POSITION", 0}}, json{{"POSITION", 0}}})}}});
     refuse_json("mismatched morph target counts", "morphs.gltf", morph, {"morph targets", "same number"});
-    refuse_json("rig over --max-rig-bytes", "big.gltf", minimal_gltf(kTriangleUri), {"over the limit", "--max-rig-bytes"},
+    refuse_json("rig over --max-rig-bytes", "big.gltf", test::minimal_gltf(kTriangleUri), {"over the limit", "--max-rig-bytes"},
                 {"--max-rig-bytes", "100"});
-    refuse_json("rig over --max-nodes", "nodes.gltf", minimal_gltf(kTriangleUri), {"over the limit", "--max-nodes"},
+    refuse_json("rig over --max-nodes", "nodes.gltf", test::minimal_gltf(kTriangleUri), {"over the limit", "--max-nodes"},
                 {"--max-nodes", "0"});
 
     // A GLB whose length field disagrees with the file.

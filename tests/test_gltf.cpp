@@ -272,22 +272,6 @@ TEST_CASE("third-party rigs are read with their conventions", "[gltf]") {
 
 namespace {
 
-// A minimal valid glTF (one node, one triangle) whose pieces tests can break.
-json minimal_gltf(const std::string& buffer_uri) {
-    return json{{"asset", {{"version", "2.0"}}},
-                {"scene", 0},
-                {"scenes", json::array({json{{"nodes", json::array({0})}}})},
-                {"nodes", json::array({json{{"mesh", 0}}})},
-                {"meshes", json::array({json{{"primitives", json::array({json{{"attributes", {{"POSITION", 0}}}}})}}})},
-                {"accessors", json::array({json{{"bufferView", 0},
-                                                {"componentType", 5126},
-                                                {"count", 3},
-                                                {"type", "VEC3"},
-                                                {"min", {0, 0, 0}},
-                                                {"max", {1, 1, 0}}}})},
-                {"bufferViews", json::array({json{{"buffer", 0}, {"byteLength", 36}}})},
-                {"buffers", json::array({json{{"byteLength", 36}, {"uri", buffer_uri}}})}};
-}
 
 std::string triangle_data_uri() {
     const std::vector<float> v{0, 0, 0, 1, 0, 0, 0, 1, 0};
@@ -316,34 +300,34 @@ TEST_CASE("unsafe and broken rigs are refused with a message naming the file", "
         test::write_text(dir / name, j.dump());
         return dir / name;
     };
-    REQUIRE_NOTHROW(read_rig(write("ok.gltf", minimal_gltf(triangle_data_uri())), RigLimits{}));
+    REQUIRE_NOTHROW(read_rig(write("ok.gltf", test::minimal_gltf(triangle_data_uri())), RigLimits{}));
 
-    expect_rig_error(write("parent.gltf", minimal_gltf("../secret.bin")), "outside the rig's folder");
-    expect_rig_error(write("encoded.gltf", minimal_gltf("%2e%2e/secret.bin")), "outside the rig's folder");
-    expect_rig_error(write("absolute.gltf", minimal_gltf("/etc/passwd")), "absolute path");
-    expect_rig_error(write("remote.gltf", minimal_gltf("http://example.invalid/a.bin")), "scheme");
-    expect_rig_error(write("missing.gltf", minimal_gltf("nothere.bin")), "not found");
-    expect_rig_error(write("notbase64.gltf", minimal_gltf("data:application/octet-stream;base64,@@@@")), "base64");
-    expect_rig_error(write("plain.gltf", minimal_gltf("data:application/octet-stream,abc")), "not base64");
+    expect_rig_error(write("parent.gltf", test::minimal_gltf("../secret.bin")), "outside the rig's folder");
+    expect_rig_error(write("encoded.gltf", test::minimal_gltf("%2e%2e/secret.bin")), "outside the rig's folder");
+    expect_rig_error(write("absolute.gltf", test::minimal_gltf("/etc/passwd")), "absolute path");
+    expect_rig_error(write("remote.gltf", test::minimal_gltf("http://example.invalid/a.bin")), "scheme");
+    expect_rig_error(write("missing.gltf", test::minimal_gltf("nothere.bin")), "not found");
+    expect_rig_error(write("notbase64.gltf", test::minimal_gltf("data:application/octet-stream;base64,@@@@")), "base64");
+    expect_rig_error(write("plain.gltf", test::minimal_gltf("data:application/octet-stream,abc")), "not base64");
 
-    json short_buffer = minimal_gltf(triangle_data_uri());
+    json short_buffer = test::minimal_gltf(triangle_data_uri());
     short_buffer["buffers"][0]["byteLength"] = 72;
     short_buffer["bufferViews"][0]["byteLength"] = 72;
     expect_rig_error(write("short.gltf", short_buffer), "only 36 are present");
 
-    json past = minimal_gltf(triangle_data_uri());
+    json past = test::minimal_gltf(triangle_data_uri());
     past["accessors"][0]["count"] = 4;
     expect_rig_error(write("past.gltf", past), "points past its buffer view");
 
-    json cyclic = minimal_gltf(triangle_data_uri());
+    json cyclic = test::minimal_gltf(triangle_data_uri());
     cyclic["nodes"] = json::array({json{{"children", {1}}}, json{{"children", {0}}}});
     expect_rig_error(write("cyclic.gltf", cyclic), "cycle");
 
-    json self = minimal_gltf(triangle_data_uri());
+    json self = test::minimal_gltf(triangle_data_uri());
     self["nodes"] = json::array({json{{"children", {0}}}});
     expect_rig_error(write("self.gltf", self), "own child");
 
-    json mismatch = minimal_gltf(triangle_data_uri());
+    json mismatch = test::minimal_gltf(triangle_data_uri());
     mismatch["meshes"][0]["primitives"] = json::array(
         {json{{"attributes", {{"POSITION", 0}}}, {"targets", json::array({json{{"POSITION", 0}}})}},
          json{{"attributes", {{"POSITION", 0}}}}});
@@ -356,12 +340,12 @@ TEST_CASE("unsafe and broken rigs are refused with a message naming the file", "
     expect_rig_error(dir / "nothere.glb", "not found");
     expect_rig_error(dir.path(), "is a directory");
 
-    json no_version = minimal_gltf(triangle_data_uri());
+    json no_version = test::minimal_gltf(triangle_data_uri());
     no_version.erase("asset");
     expect_rig_error(write("noasset.gltf", no_version), "asset.version");
 
     // A GLB whose length field disagrees with the file.
-    const std::string json_text = minimal_gltf(triangle_data_uri()).dump();
+    const std::string json_text = test::minimal_gltf(triangle_data_uri()).dump();
     std::vector<std::uint8_t> glb = make_glb(json_text, nullptr);
     glb[8] = static_cast<std::uint8_t>(glb[8] + 4);
     std::ofstream(dir / "length.glb", std::ios::binary).write(reinterpret_cast<const char*>(glb.data()),
@@ -371,7 +355,7 @@ TEST_CASE("unsafe and broken rigs are refused with a message naming the file", "
     RigLimits tight;
     tight.max_nodes = 0;
     try {
-        read_rig(write("limit.gltf", minimal_gltf(triangle_data_uri())), tight);
+        read_rig(write("limit.gltf", test::minimal_gltf(triangle_data_uri())), tight);
         FAIL("node limit not enforced");
     } catch (const Error& e) {
         CHECK_THAT(e.what(), Catch::Contains("--max-nodes"));
@@ -384,7 +368,7 @@ TEST_CASE("external buffers and images beside a .gltf are carried into a GLB out
     std::ofstream(dir / "tri angle.bin", std::ios::binary).write(reinterpret_cast<const char*>(v.data()), 36);
     const std::string png("\x89PNG\r\n\x1a\n-not-decoded-", 21);
     test::write_text(dir / "tex.png", png);
-    json doc = minimal_gltf("tri%20angle.bin");
+    json doc = test::minimal_gltf("tri%20angle.bin");
     doc["images"] = json::array({json{{"uri", "tex.png"}}});
     test::write_text(dir / "in.gltf", doc.dump());
 

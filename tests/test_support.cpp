@@ -104,6 +104,23 @@ std::optional<ValidatorReport> validate_gltf(const std::filesystem::path& file) 
     return report;
 }
 
+nlohmann::ordered_json minimal_gltf(const std::string& buffer_uri, std::size_t byte_length) {
+    using json = nlohmann::ordered_json;
+    return json{{"asset", {{"version", "2.0"}}},
+                {"scene", 0},
+                {"scenes", json::array({json{{"nodes", json::array({0})}}})},
+                {"nodes", json::array({json{{"name", "Root"}, {"mesh", 0}}})},
+                {"meshes", json::array({json{{"primitives", json::array({json{{"attributes", {{"POSITION", 0}}}}})}}})},
+                {"accessors", json::array({json{{"bufferView", 0},
+                                                {"componentType", 5126},
+                                                {"count", 3},
+                                                {"type", "VEC3"},
+                                                {"min", {0, 0, 0}},
+                                                {"max", {1, 1, 0}}}})},
+                {"bufferViews", json::array({json{{"buffer", 0}, {"byteLength", 36}}})},
+                {"buffers", json::array({json{{"byteLength", byte_length}, {"uri", buffer_uri}}})}};
+}
+
 void write_text(const std::filesystem::path& path, const std::string& text) {
     std::ofstream(path, std::ios::binary) << text;
 }

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 namespace promanim::test {
 
 std::filesystem::path source_dir();
@@ -49,6 +51,10 @@ struct ValidatorReport {
 };
 // Runs the Khronos glTF-Validator (scripts/validate-gltf.mjs). Empty when node or the npm package is missing.
 std::optional<ValidatorReport> validate_gltf(const std::filesystem::path& file);
+
+// A minimal valid glTF (one node, one triangle) whose pieces tests can break; its one buffer has
+// byte_length bytes at buffer_uri.
+nlohmann::ordered_json minimal_gltf(const std::string& buffer_uri, std::size_t byte_length = 36);
 
 void write_text(const std::filesystem::path& path, const std::string& text);
 std::string read_text(const std::filesystem::path& path);

@@ -37,7 +37,7 @@ struct Audio {
 // outside 8-192 kHz, holds NaN/Inf samples or is longer than params.max_duration_s.
 Audio decode_audio(const std::filesystem::path& path, const DecodeParams& params);
 
-// Mixes interleaved frames to mono (mean of channels) and resamples with libsamplerate's medium-quality
+// Mixes interleaved frames to mono (mean of channels) and resamples with libsamplerate's fastest band-limited
 // sinc converter. Exposed for tests and for callers that already hold samples.
 std::vector<float> mix_to_mono(const std::vector<float>& interleaved, int channels);
 std::vector<float> resample(const std::vector<float>& mono, int from_hz, int to_hz);

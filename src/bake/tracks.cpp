@@ -1,7 +1,7 @@
 #include "promanim/tracks.hpp"
 
 #include <cmath>
-#include <sstream>
+#include "common/problems.hpp"
 
 namespace promanim {
 
@@ -22,13 +22,8 @@ std::size_t Tracks::key_count() const {
 }
 
 std::vector<std::string> validate(const Tracks& tracks) {
-    std::vector<std::string> problems;
-    auto report = [&problems](auto&&... parts) {
-        std::ostringstream out;
-        out.imbue(std::locale::classic());
-        (out << ... << parts);
-        problems.push_back(out.str());
-    };
+    Problems problems;
+    auto report = [&problems](auto&&... parts) { problems.add(parts...); };
     for (std::size_t t = 0; t < tracks.tracks.size(); ++t) {
         const Track& track = tracks.tracks[t];
         const std::string name = "track " + std::to_string(t) + " (node " + std::to_string(track.node) + " " +
@@ -71,7 +66,7 @@ std::vector<std::string> validate(const Tracks& tracks) {
                 }
         }
     }
-    return problems;
+    return problems.take();
 }
 
 }  // namespace promanim

@@ -6,12 +6,13 @@
 // channel count). The duration cap is checked from the header before anything is read, and again
 // while reading for files whose header does not state a frame count.
 //
-// Converter quality: SRC_SINC_MEDIUM_QUALITY. Its stop band is 97 dB down and its pass band
-// covers 90 % of the output Nyquist band (0-7.2 kHz at 16 kHz): far beyond what the analysis needs
-// (F0 below 600 Hz, RMS level, vowel energy below 4 kHz), and it is about 4x faster than
-// SRC_SINC_BEST_QUALITY (measured on this machine: 60 s of 44.1 kHz mono -> 16 kHz in 0.33 s vs
-// 1.3 s), which matters for hour-long inputs. BEST's extra 48 dB of stop band would lie below the
-// 16-bit noise floor of any real speech recording.
+// Converter quality: SRC_SINC_FASTEST, libsamplerate's shortest band-limited sinc filter. Its stop
+// band is 97 dB down (the same as MEDIUM) and its pass band covers 80 % of the output Nyquist band
+// (0-6.4 kHz at 16 kHz): still beyond what the analysis needs (F0 below 600 Hz, F1/F2 below 3 kHz,
+// the vowel band below 1 kHz, RMS level). It is about 4x faster than MEDIUM (measured here: 10 min of
+// 44.1 kHz speech, 6.8 s -> 1.7 s of decoding), and decoding was the largest stage for long files.
+// The format, rate and analysis tests pass unchanged with it; MEDIUM or BEST would only widen the
+// pass band above anything promanim measures.
 
 #include "promanim/audio.hpp"
 #include "promanim/error.hpp"
@@ -44,7 +45,7 @@ constexpr int kMaxSourceRateHz = 192000;
 constexpr int kMinAnalysisRateHz = 8000;
 constexpr int kMaxAnalysisRateHz = 48000;
 constexpr double kMaxDurationCapS = 86400.0;
-constexpr int kConverter = SRC_SINC_MEDIUM_QUALITY;
+constexpr int kConverter = SRC_SINC_FASTEST;
 // Interleaved samples per read block (256 KiB of floats), whatever the channel count.
 constexpr sf_count_t kBlockSamples = 65536;
 // Mono samples per src_process call when resampling a buffer already in memory.

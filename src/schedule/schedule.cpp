@@ -1,7 +1,7 @@
 #include "promanim/schedule.hpp"
 
 #include <map>
-#include <sstream>
+#include "common/problems.hpp"
 
 namespace promanim {
 
@@ -25,13 +25,8 @@ Schedule schedule_behaviour(const SpeechAnalysis& analysis, const Rig& rig, cons
 }
 
 std::vector<std::string> validate(const Schedule& schedule) {
-    std::vector<std::string> problems;
-    auto report = [&problems](auto&&... parts) {
-        std::ostringstream out;
-        out.imbue(std::locale::classic());
-        (out << ... << parts);
-        problems.push_back(out.str());
-    };
+    Problems problems;
+    auto report = [&problems](auto&&... parts) { problems.add(parts...); };
     const double end = schedule.duration_s + 1e-6;
     for (std::size_t i = 0; i < schedule.jaw_open.values.size(); ++i) {
         const float v = schedule.jaw_open.values[i];
@@ -69,7 +64,7 @@ std::vector<std::string> validate(const Schedule& schedule) {
     }
     for (std::size_t i = 1; i < schedule.gaze.size(); ++i)
         if (schedule.gaze[i].start_s < schedule.gaze[i - 1].start_s) report("gaze shift ", i, " is out of order");
-    return problems;
+    return problems.take();
 }
 
 }  // namespace promanim

@@ -228,6 +228,12 @@ void bake_clip_set(ChannelSet& channels, const Rig& rig, const std::vector<const
     // Per node in the mask: the running delta, cross-faded from event to event.
     std::map<int, std::vector<glm::quat>> rot;
     std::map<int, std::vector<glm::vec3>> trans;
+    // The per-node curve, allocated once (not a fresh vector per frame: that made baking quadratic).
+    auto dense = [frames = static_cast<std::size_t>(channels.frames())](auto& map, int node, auto rest) -> auto& {
+        auto it = map.find(node);
+        if (it == map.end()) it = map.emplace(node, std::vector<decltype(rest)>(frames, rest)).first;
+        return it->second;
+    };
     for (const ClipEvent* e : events) {
         const RigClip& clip = rig.clips[static_cast<std::size_t>(rig.find_clip(e->clip))];
         const auto first = static_cast<std::int32_t>(std::ceil(e->start_s * fps - 1e-9));
@@ -245,15 +251,11 @@ void bake_clip_set(ChannelSet& channels, const Rig& rig, const std::vector<const
                 float v[4];
                 ClipSampler::sample(ch, (t - e->start_s) * e->speed, v);
                 if (ch.path == TrackPath::Rotation) {
-                    auto& r = rot.try_emplace(ch.node, std::vector<glm::quat>(static_cast<std::size_t>(channels.frames()),
-                                                                              glm::quat(1, 0, 0, 0)))
-                                  .first->second;
+                    auto& r = dense(rot, ch.node, glm::quat(1, 0, 0, 0));
                     const glm::quat delta = scale_rotation(rest_inverse * glm::quat(v[3], v[0], v[1], v[2]), e->weight);
                     r[static_cast<std::size_t>(f)] = glm::slerp(r[static_cast<std::size_t>(f)], delta, static_cast<float>(fade));
                 } else {
-                    auto& tr = trans.try_emplace(ch.node, std::vector<glm::vec3>(static_cast<std::size_t>(channels.frames()),
-                                                                                 glm::vec3(0.0f)))
-                                   .first->second;
+                    auto& tr = dense(trans, ch.node, glm::vec3(0.0f));
                     const glm::vec3 offset = (glm::vec3(v[0], v[1], v[2]) - node.translation) * static_cast<float>(e->weight);
                     tr[static_cast<std::size_t>(f)] += (offset - tr[static_cast<std::size_t>(f)]) * static_cast<float>(fade);
                 }

@@ -76,14 +76,14 @@ TEST_CASE("a quiet recording opens the mouth as wide as a loud one", "[schedule]
 }
 
 TEST_CASE("blinks follow the configured rate for every interval model", "[schedule]") {
-    const double minutes = 30.0;
+    const double minutes = 10.0;
     for (BlinkInterval mode : {BlinkInterval::IType, BlinkInterval::Normal, BlinkInterval::JType}) {
         BlinkParams p;
         p.interval = mode;
         const auto blinks = schedule_blinks(minutes * 60.0, p, 42);
         const double rate = static_cast<double>(blinks.size()) / minutes;
         INFO("mode " << static_cast<int>(mode) << " rate " << rate);
-        CHECK(rate == Approx(21.5).epsilon(0.08));
+        CHECK(rate == Approx(21.5).epsilon(0.05));
         for (std::size_t i = 0; i < blinks.size(); ++i) {
             CHECK(blinks[i].close_s + blinks[i].open_s == Approx(0.5));
             CHECK(blinks[i].close_s < blinks[i].open_s);  // fast close, slow open

@@ -32,6 +32,15 @@ void print_report(const std::string& output, const RunReport& report, bool quiet
               << report.keys_after << " keys)\n";
 }
 
+void add_gltf_buffers_option(CLI::App& app, std::string& value) {
+    app.add_option("--gltf-buffers", value, "for .gltf output: 'sidecar' .bin files (default) or 'embed' as data URIs")
+        ->check(CLI::IsMember({"sidecar", "embed"}));
+}
+
+BufferStorage buffer_storage(const std::string& value) {
+    return value == "embed" ? BufferStorage::Embedded : BufferStorage::Sidecar;
+}
+
 namespace {
 
 struct AnimateOptions {
@@ -67,7 +76,7 @@ int animate(const AnimateOptions& o) {
     if (o.fps_opt->count()) request.fps = o.fps;
     if (o.seed_opt->count()) request.seed = o.seed;
     if (o.max_audio_opt->count()) request.max_audio_s = o.max_audio;
-    request.gltf_buffers = o.buffers == "embed" ? BufferStorage::Embedded : BufferStorage::Sidecar;
+    request.gltf_buffers = buffer_storage(o.buffers);
     if (!o.tags_out.empty()) request.tags_out = o.tags_out;
     if (!o.schedule_out.empty()) request.schedule_out = o.schedule_out;
     if (!o.report.empty()) request.report_out = o.report;
@@ -87,8 +96,7 @@ Command add_animate_command(CLI::App& root) {
     o->fps_opt = root.add_option("--fps", o->fps, "bake rate in frames/s (default: the profile's animation.fps, 30)")
                      ->check(CLI::Range(1.0, 240.0));
     o->seed_opt = root.add_option("--seed", o->seed, "seed for blinks, gaze and clip choice (default: the profile's)");
-    root.add_option("--gltf-buffers", o->buffers, "for .gltf output: 'sidecar' .bin files (default) or 'embed' as data URIs")
-        ->check(CLI::IsMember({"sidecar", "embed"}));
+    add_gltf_buffers_option(root, o->buffers);
     o->max_audio_opt = root.add_option("--max-audio-seconds", o->max_audio, "longest accepted audio (default 14400)")
                            ->check(CLI::Range(0.001, 86400.0));
     root.add_option("--max-rig-bytes", o->rig_limits.max_file_bytes, "largest accepted rig incl. buffers (default 2 GiB)");

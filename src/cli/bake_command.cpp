@@ -25,8 +25,7 @@ Command add_bake_command(CLI::App& root) {
         ->required();
     app->add_option("-o,--output", o->output, "output file: .glb, .vrm or .gltf")->required();
     o->fps_opt = app->add_option("--fps", o->fps, "bake rate in frames/s (default: the profile's)")->check(CLI::Range(1.0, 240.0));
-    app->add_option("--gltf-buffers", o->buffers, "for .gltf output: 'sidecar' (default) or 'embed'")
-        ->check(CLI::IsMember({"sidecar", "embed"}));
+    add_gltf_buffers_option(*app, o->buffers);
     app->add_flag("-q,--quiet", o->quiet, "print nothing but errors");
     app->add_flag("-v,--verbose", o->verbose, "print warnings, key counts and timings");
     return {app, [o] {
@@ -36,7 +35,7 @@ Command add_bake_command(CLI::App& root) {
                 request.profile = o->profile;
                 request.output = o->output;
                 if (o->fps_opt->count()) request.fps = o->fps;
-                request.gltf_buffers = o->buffers == "embed" ? BufferStorage::Embedded : BufferStorage::Sidecar;
+                request.gltf_buffers = buffer_storage(o->buffers);
                 print_report(o->output, run_bake(request), o->quiet, o->verbose);
                 return 0;
             }};

@@ -37,6 +37,11 @@ Command add_batch_command(CLI::App& root);
 // Warnings, the verbose key counts and timings, and the one-line summary of a finished run.
 void print_report(const std::string& output, const RunReport& report, bool quiet, bool verbose);
 
+// --gltf-buffers sidecar|embed, shared by the commands that write glTF; the string is read back with
+// buffer_storage() after parsing.
+void add_gltf_buffers_option(CLI::App& app, std::string& value);
+BufferStorage buffer_storage(const std::string& value);
+
 // Locale-independent seconds with millisecond precision for messages.
 std::string format_seconds(double s);
 

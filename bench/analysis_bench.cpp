@@ -1,7 +1,8 @@
 // Analysis-stage driver for bench/bench_analysis.sh and scripts/score_corpus.sh: decodes each file,
 // runs analyse_speech RUNS times, prints the median wall time of the analysis alone, and optionally
 // writes the tags JSON per file into OUT_DIR (NAME.json, the shape ../shared/corpus-dev/score.py reads).
-// usage: promanim_analysis_bench [--preset default|paper] [--runs N] [--out OUT_DIR] [--pitch-rate HZ] FILE...
+// usage: promanim_analysis_bench [--preset default|paper] [--profile P.json] [--runs N] [--out OUT_DIR] [--pitch-rate HZ] FILE...
+// --profile uses the analysis.* keys of a profile instead (they have their own analysis.preset): for sweeps.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -13,21 +14,23 @@
 
 #include "promanim/analysis.hpp"
 #include "promanim/audio.hpp"
+#include "promanim/profile.hpp"
 
 int main(int argc, char** argv) {
     using namespace promanim;
-    std::string preset = "default", out_dir;
+    std::string preset = "default", out_dir, profile_path;
     int runs = 1;
     std::vector<std::string> files;
     int pitch_rate = 0;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         if (a == "--preset" && i + 1 < argc) preset = argv[++i];
+        else if (a == "--profile" && i + 1 < argc) profile_path = argv[++i];
         else if (a == "--runs" && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
         else if (a == "--out" && i + 1 < argc) out_dir = argv[++i];
         else if (a == "--pitch-rate" && i + 1 < argc) pitch_rate = std::atoi(argv[++i]);
         else if (a == "-h" || a == "--help") {
-            std::puts("usage: promanim_analysis_bench [--preset default|paper] [--runs N] [--out OUT_DIR] [--pitch-rate HZ] FILE...");
+            std::puts("usage: promanim_analysis_bench [--preset default|paper] [--profile P.json] [--runs N] [--out OUT_DIR] [--pitch-rate HZ] FILE...");
             return 0;
         } else files.push_back(a);
     }
@@ -36,6 +39,7 @@ int main(int argc, char** argv) {
         return 2;
     }
     AnalysisParams params = preset == "paper" ? paper_analysis_params() : AnalysisParams{};
+    if (!profile_path.empty()) params = load_profile(profile_path).analysis;
     if (pitch_rate > 0) params.pitch.analysis_rate_hz = pitch_rate;
     int status = 0;
     for (const auto& f : files) {

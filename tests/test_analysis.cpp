@@ -310,6 +310,7 @@ TEST_CASE("combined promoter: a louder, longer, higher vowel gets level 3; paper
         v.peak_s = v.onset_s + 0.04;
         v.intensity_db = i == 4 ? -10.0 : -20.0 - 0.5 * (i % 3);
         v.intensity_mean_db = v.intensity_db - 2.0;
+        v.broadband_db = v.intensity_db + 4.0 + 0.3 * (i % 2);
         v.f0_max_hz = i == 4 ? 260.0 : 180.0 + 3.0 * (i % 3);
         v.hnr_db = 15.0 + (i % 3);
         vs.push_back(v);
@@ -322,6 +323,37 @@ TEST_CASE("combined promoter: a louder, longer, higher vowel gets level 3; paper
     analysis::tag_prominence(b, paper_analysis_params().prominence);
     CHECK(b[4].prominence == 3);
     CHECK(b[4].prominence_score == 0.0);
+}
+
+TEST_CASE("broadband energy is the Hann-windowed vowel's energy with its DC offset removed", "[analysis]") {
+    const double rate = 8000.0;
+    std::vector<float> x(8000);
+    for (std::size_t i = 0; i < x.size(); ++i)
+        x[i] = static_cast<float>(0.3 + 0.1 * std::sin(2.0 * 3.14159265358979 * 440.0 * static_cast<double>(i) / rate));
+    std::vector<Vowel> vs(2);
+    vs[0].onset_s = 0.1, vs[0].offset_s = 0.3;
+    vs[1].onset_s = 1.1, vs[1].offset_s = 1.2;  // after the end of the signal: nothing to measure
+    analysis::measure_broadband(vs, x, rate);
+    // A^2/2 power times the Hann window's energy (3/8 of the 0.2 s) = 0.005 * 0.075 FS^2 s.
+    CHECK(vs[0].broadband_db == Approx(10.0 * std::log10(0.005 * 0.075)).margin(0.05));
+    CHECK(vs[1].broadband_db == -150.0);
+}
+
+TEST_CASE("combined promoter: a vowel louder than the next one is promoted by next_contrast", "[analysis]") {
+    std::vector<Vowel> vs(8);
+    for (int i = 0; i < 8; ++i) {
+        vs[i].onset_s = 0.3 * i, vs[i].offset_s = vs[i].onset_s + 0.1, vs[i].peak_s = vs[i].onset_s + 0.05;
+        // a rising staircase then one step down after vowel 5: only vowel 5 stands above its successor
+        vs[i].intensity_mean_db = i <= 5 ? -30.0 + i : -40.0;
+    }
+    ProminenceParams only_next;
+    only_next.intensity_weight = only_next.intensity_mean_weight = only_next.broadband_weight = 0.0;
+    only_next.duration_weight = only_next.pitch_weight = only_next.voice_weight = 0.0;
+    only_next.next_contrast_weight = 1.0;
+    analysis::tag_prominence(vs, only_next);
+    for (int i = 0; i < 8; ++i) CHECK((i == 5 || vs[i].prominence_score < vs[5].prominence_score));
+    CHECK(vs[5].prominence == 3);
+    CHECK(vs[7].prominence_score == Approx(0.0).margin(1e-12));  // no successor: missing, the centre
 }
 
 TEST_CASE("same audio at other rates and bit depths gives the same vowels", "[analysis]") {

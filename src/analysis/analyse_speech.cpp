@@ -67,6 +67,7 @@ SpeechAnalysis analyse_speech(const Audio& audio, const AnalysisParams& params) 
     }
     out.vowels = detect_vowels(out.intensity_db, pitch, params.vowels);
     tag_vowels(out.vowels, out.intensity_db, pitch);
+    measure_broadband(out.vowels, x1, rate1);
     measure_voice_quality(out.vowels, audio.samples, rate, pitch, params.voice);
     measure_formants(out.vowels, x1, rate1, params.formants);
     tag_emotion(out.vowels);

@@ -49,6 +49,9 @@ std::vector<Vowel> detect_vowels(const Contour& intensity_db, const PitchTrack& 
 
 // --- tag_vowels.cpp: duration, F0 and intensity statistics and contours per vowel.
 void tag_vowels(std::vector<Vowel>& vowels, const Contour& intensity_db, const PitchTrack& pitch);
+// Vowel::broadband_db from the signal at `rate` (the ~8 kHz formant rate, so every input rate gives
+// the same band).
+void measure_broadband(std::vector<Vowel>& vowels, const std::vector<float>& x, double rate);
 
 // --- voice_quality.cpp: local jitter, local shimmer, HNR.
 void measure_voice_quality(std::vector<Vowel>& vowels, const std::vector<float>& x, double rate,

@@ -9,8 +9,10 @@
 //    promotion; "above" is strict, so a value equal to the threshold does not promote.
 // Combined promoter (p.combined, the default): the same family on better features. Per vowel,
 //   I = peak dB minus the mean peak dB of its context_vowels neighbours each side (local contrast),
-//   M = mean dB over the vowel, D = log duration minus its neighbours' mean, P = F0 max (st) minus
-//   its pitch_context_vowels neighbours' mean (voiced neighbours only), H = HNR dB;
+//   M = mean dB over the vowel, B = broadband level minus its neighbours' mean, N = mean dB minus the
+//   next vowel's mean dB (stressed vowels are followed by weaker ones; the last vowel has none),
+//   D = log duration minus its neighbours' mean, P = F0 max (st) minus its pitch_context_vowels
+//   neighbours' mean (voiced neighbours only), H = HNR dB;
 // each becomes a robust z-score against the utterance (a missing value - unvoiced, no HNR, no
 // neighbours - is 0, i.e. "at the centre"), the score is sum(w z) / sum(w), and each of level1_k <
 // level2_k < level3_k it exceeds (strictly) promotes one level. Ties: equal scores get equal levels.
@@ -40,6 +42,14 @@ std::vector<std::optional<double>> local_contrast(const std::vector<std::optiona
     return out;
 }
 
+// x[i] minus x[i + 1]; missing for the last vowel or when either is missing.
+std::vector<std::optional<double>> next_contrast(const std::vector<std::optional<double>>& x) {
+    std::vector<std::optional<double>> out(x.size());
+    for (std::size_t i = 0; i + 1 < x.size(); ++i)
+        if (x[i] && x[i + 1]) out[i] = *x[i] - *x[i + 1];
+    return out;
+}
+
 // Robust z-scores (median, 1.4826 MAD, SD when MAD is 0); missing values and no spread give 0.
 std::vector<double> robust_z(const std::vector<std::optional<double>>& x) {
     std::vector<double> present;
@@ -53,23 +63,29 @@ std::vector<double> robust_z(const std::vector<std::optional<double>>& x) {
 
 void tag_prominence_combined(std::vector<Vowel>& vs, const ProminenceParams& p) {
     const std::size_t n = vs.size();
-    std::vector<std::optional<double>> peak(n), mean(n), dur(n), pitch(n), hnr(n);
+    std::vector<std::optional<double>> peak(n), mean(n), broadband(n), dur(n), pitch(n), hnr(n);
     for (std::size_t i = 0; i < n; ++i) {
         peak[i] = vs[i].intensity_db;
         mean[i] = vs[i].intensity_mean_db;
+        broadband[i] = vs[i].broadband_db;
         dur[i] = std::log(std::max(1e-3, vs[i].duration_s()));
         if (vs[i].f0_max_hz && *vs[i].f0_max_hz > 0.0) pitch[i] = 12.0 * std::log2(*vs[i].f0_max_hz / 100.0);
         hnr[i] = vs[i].hnr_db;
     }
     const std::vector<double> zi = robust_z(local_contrast(peak, p.context_vowels));
     const std::vector<double> zm = robust_z(mean);
+    const std::vector<double> zb = robust_z(local_contrast(broadband, p.context_vowels));
+    const std::vector<double> zn = robust_z(next_contrast(mean));
     const std::vector<double> zd = robust_z(local_contrast(dur, p.context_vowels));
     const std::vector<double> zp = robust_z(local_contrast(pitch, p.pitch_context_vowels));
     const std::vector<double> zh = robust_z(hnr);
-    const double wsum = p.intensity_weight + p.intensity_mean_weight + p.duration_weight + p.pitch_weight + p.voice_weight;
+    const double wsum = p.intensity_weight + p.intensity_mean_weight + p.broadband_weight + p.next_contrast_weight +
+                        p.duration_weight + p.pitch_weight + p.voice_weight;
     for (std::size_t i = 0; i < n; ++i) {
-        const double s = wsum > 0.0 ? (p.intensity_weight * zi[i] + p.intensity_mean_weight * zm[i] + p.duration_weight * zd[i] +
-                                       p.pitch_weight * zp[i] + p.voice_weight * zh[i]) / wsum
+        const double s = wsum > 0.0 ? (p.intensity_weight * zi[i] + p.intensity_mean_weight * zm[i] +
+                                       p.broadband_weight * zb[i] + p.next_contrast_weight * zn[i] +
+                                       p.duration_weight * zd[i] + p.pitch_weight * zp[i] + p.voice_weight * zh[i]) /
+                                          wsum
                                     : 0.0;
         vs[i].prominence_score = s;
         vs[i].prominence = (s > p.level1_k ? 1 : 0) + (s > p.level2_k ? 1 : 0) + (s > p.level3_k ? 1 : 0);

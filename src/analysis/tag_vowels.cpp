@@ -1,8 +1,12 @@
 // Per-vowel stress tags of Figure 1: duration, F0 statistics and contour [17], intensity statistics and
 // contour [18]. F0 frames count when their centre lies inside [onset, offset]; slope is the
 // least-squares line through the voiced frames in semitones per second (needs two voiced frames).
+// The broadband energy is the stress correlate the vowel band cannot see: stressed vowels are louder
+// across the spectrum (flatter tilt), not only in the first formant's band (Sluijter & van Heuven 1996),
+// and longer.
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "analysis/analysis_internal.hpp"
 
@@ -64,6 +68,31 @@ void tag_vowels(std::vector<Vowel>& vowels, const Contour& intensity, const Pitc
         v.f0_max_hz = mx;
         const double den = c * stt - st * st;
         v.f0_slope_st_per_s = count >= 2 && den > 0.0 ? (c * sty - st * sy) / den : 0.0;
+    }
+}
+
+void measure_broadband(std::vector<Vowel>& vowels, const std::vector<float>& x, double rate) {
+    const auto n = static_cast<std::ptrdiff_t>(x.size());
+    for (auto& v : vowels) {
+        const auto a = std::clamp<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(std::floor(v.onset_s * rate)), 0, n);
+        const auto b = std::clamp<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(std::ceil(v.offset_s * rate)), a, n);
+        const std::ptrdiff_t len = b - a;
+        if (len < 2) { v.broadband_db = -150.0; continue; }
+        // DC removed over the vowel (a recorder's offset is not loudness). Energy, not power: level
+        // and duration together, as perceived loudness integrates over ~200 ms; the Hann window
+        // favours the vowel's centre over the consonant transitions at its edges. Dividing by the
+        // rate makes it a time integral, the same at every sample rate. (Measured on the dev corpus:
+        // energy beats mean power and plain-w weighting for accent detection.)
+        double mean = 0.0;
+        for (std::ptrdiff_t i = a; i < b; ++i) mean += x[static_cast<std::size_t>(i)];
+        mean /= static_cast<double>(len);
+        double energy = 0.0;
+        for (std::ptrdiff_t i = 0; i < len; ++i) {
+            const double w = 0.5 - 0.5 * std::cos(2.0 * std::numbers::pi * (static_cast<double>(i) + 0.5) / static_cast<double>(len));
+            const double y = x[static_cast<std::size_t>(a + i)] - mean;
+            energy += w * w * y * y;
+        }
+        v.broadband_db = 10.0 * std::log10(std::max(1e-15, energy / rate));
     }
 }
 

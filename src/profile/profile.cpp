@@ -259,7 +259,7 @@ std::vector<KeySpec> make_schema() {
             "one weighted score of local-contrast features, each level_k it passes promotes a level (default); "
             "false = the paper's count of features above pitch_k/intensity_k/duration_k");
     integer("analysis.prominence.context_vowels", [a](Profile& p) -> int& { return a(p).prominence.context_vowels; },
-            "vowels", 0, 5, "neighbours on each side that intensity and duration are contrasted with; 0 = utterance only");
+            "vowels", 0, 5, "neighbours on each side that intensity, broadband energy and duration are contrasted with; 0 = utterance only");
     integer("analysis.prominence.pitch_context_vowels",
             [a](Profile& p) -> int& { return a(p).prominence.pitch_context_vowels; }, "vowels", 0, 8,
             "neighbours on each side the F0 peak is contrasted with");
@@ -268,6 +268,11 @@ std::vector<KeySpec> make_schema() {
     num("analysis.prominence.intensity_mean_weight",
         [a](Profile& p) -> double& { return a(p).prominence.intensity_mean_weight; }, "", 0, 4,
         "weight of the mean level over the vowel");
+    num("analysis.prominence.broadband_weight", [a](Profile& p) -> double& { return a(p).prominence.broadband_weight; },
+        "", 0, 4, "weight of the vowel's whole-band (to 4 kHz) energy against its neighbours' (stressed vowels are louder across the spectrum, and longer)");
+    num("analysis.prominence.next_contrast_weight",
+        [a](Profile& p) -> double& { return a(p).prominence.next_contrast_weight; }, "", 0, 4,
+        "weight of the vowel's mean level above the next vowel's (a stressed vowel is usually followed by a weaker one)");
     num("analysis.prominence.duration_weight", [a](Profile& p) -> double& { return a(p).prominence.duration_weight; },
         "", 0, 4, "weight of the (log) vowel duration");
     num("analysis.prominence.pitch_weight", [a](Profile& p) -> double& { return a(p).prominence.pitch_weight; }, "", 0,

@@ -2,9 +2,9 @@
 # Measures promanim on very long audio: peak memory (max RSS) and time for HOURS of 16 kHz audio.
 #   scripts/long_audio.sh [HOURS] [BUILD_DIR]      default 1 hour, build/
 # The audio is a sparse WAV (a header then a hole: silence that costs no disk and no time to make),
-# so the run measures promanim, not the disk. The default cap is 4 h: longer runs pass
-# --max-audio-seconds. Too slow for the test suite (analysis runs at roughly 20-60x real time);
-# the suite checks instead that a 10-hour file is refused at once by the default cap.
+# so the run measures promanim, not the disk. The default cap is 12 h (longer runs pass
+# --max-audio-seconds, which this script always does). Too slow for the test suite; the suite checks
+# instead that a 13-hour file is refused at once by the default cap.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 hours="${1:-1}"

@@ -170,12 +170,13 @@ TEST_CASE("bad audio inputs are refused or accepted as documented", "[bad-input]
     write_bytes(dir / "rate.wav", wav_header(1, 16, 4000, 800) + std::string(800, '\0'));
     refuse("sample rate below 8 kHz", dir / "rate.wav", 3, {"4000 Hz", "outside"});
 
-    // The duration cap is read from the header: a 10-hour file is refused at once by the default
-    // 4-hour cap, without reading it; a lower cap from the command line works the same way.
-    write_sparse_silence(dir / "ten_hours.wav", 36000.0);
+    // The duration cap is read from the header: a 13-hour file is refused at once by the default
+    // 12-hour cap, without reading it; a lower cap from the command line works the same way. (10 hours
+    // are accepted: scripts/long_audio.sh 10 measures their time and memory, too slow for the suite.)
+    write_sparse_silence(dir / "thirteen_hours.wav", 13 * 3600.0);
     const auto t0 = std::chrono::steady_clock::now();
-    refuse("10-hour audio over the default 4-hour cap", dir / "ten_hours.wav", 3,
-           {"36000.000 s long", "over the limit of 14400.000 s", "--max-audio-seconds"});
+    refuse("13-hour audio over the default 12-hour cap", dir / "thirteen_hours.wav", 3,
+           {"46800.000 s long", "over the limit of 43200.000 s", "--max-audio-seconds"});
     CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::seconds(20));
     test::write_wav_pcm16(dir / "three_s.wav", tone(3.0, 16000), 16000);
     refuse("audio over --max-audio-seconds", dir / "three_s.wav", 3, {"over the limit of 2.000 s"},

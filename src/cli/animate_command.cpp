@@ -97,7 +97,7 @@ Command add_animate_command(CLI::App& root) {
                      ->check(CLI::Range(1.0, 240.0));
     o->seed_opt = root.add_option("--seed", o->seed, "seed for blinks, gaze and clip choice (default: the profile's)");
     add_gltf_buffers_option(root, o->buffers);
-    o->max_audio_opt = root.add_option("--max-audio-seconds", o->max_audio, "longest accepted audio (default 14400)")
+    o->max_audio_opt = root.add_option("--max-audio-seconds", o->max_audio, "longest accepted audio (default 43200)")
                            ->check(CLI::Range(0.001, 86400.0));
     root.add_option("--max-rig-bytes", o->rig_limits.max_file_bytes, "largest accepted rig incl. buffers (default 2 GiB)");
     root.add_option("--max-nodes", o->rig_limits.max_nodes, "most nodes accepted in a rig (default 100000)");

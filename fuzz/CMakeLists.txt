@@ -2,7 +2,7 @@
 #   - standalone, what scripts/fuzz.sh does:  CXX=clang++-14 cmake -S fuzz -B build-fuzz
 #     (builds the core library from the parent folder with the fuzz instrumentation below);
 #   - from the top level with -DPROMANIM_FUZZ=ON, which adds the same instrumentation to everything.
-# Each target keeps to the public API (decode_audio, read_rig, parse_profile), as a user's file does.
+# Each target keeps to the public API (decode_audio, read_rig, parse_profile, schedule_from_json), as a user's file does.
 cmake_minimum_required(VERSION 3.20)
 
 if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
@@ -25,9 +25,11 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/.. promanim)
 endif()
 
-foreach(target fuzz_decode_audio fuzz_read_rig fuzz_parse_profile)
+foreach(target fuzz_decode_audio fuzz_read_rig fuzz_parse_profile fuzz_read_schedule)
   add_executable(${target} ${target}.cpp fuzz_support.hpp)
   target_compile_options(${target} PRIVATE ${PROMANIM_WARNINGS})
   target_link_libraries(${target} PRIVATE promanim_core)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)
 endforeach()
+# The schedule target bakes onto the bundled character, read from the source tree.
+target_compile_definitions(fuzz_read_schedule PRIVATE PROMANIM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/..")

@@ -6,6 +6,7 @@ rig:     ../shared/rigs/SimpleSkin.gltf when present, a minimal triangle .gltf, 
          same triangle, and a skinned triangle with morph targets (targetNames), a STEP, a LINEAR and a
          CUBICSPLINE animation and a sparse accessor, so every branch of the reader has a start.
 profile: profiles/*.json and hand-written profiles using each controller form.
+schedule: what --schedule-out writes for 6 s of the example (needs a built promanim) and a 2 s cut of it.
 """
 import base64, json, os, shutil, struct, subprocess, sys
 
@@ -156,3 +157,30 @@ out("profile", "nodes.json", json.dumps({
     "blinks": {"enabled": False, "interval": "jtype", "close_fraction": 0.3},
     "bake": {"rotation_tolerance_deg": 0.05, "translation_tolerance": 0.0002, "weight_tolerance": 0.002},
     "analysis": {"envelope": {"hop_ms": 10, "window_ms": 30}}}, indent=1))
+
+# --- schedule ---
+# What `promanim --schedule-out` writes for 6 s of the bundled example on the bundled character (needs
+# a built promanim: $PROMANIM or build/src/promanim), and a short copy of it with every kind of event
+# kept but a 2 s jaw curve, which the fuzzer mutates faster.
+promanim = os.environ.get("PROMANIM", os.path.join(root, "build", "src", "promanim"))
+if os.access(promanim, os.X_OK):
+    os.makedirs(tmp, exist_ok=True)
+    wav, glb_out, sched = (os.path.join(tmp, n) for n in ("s6.wav", "s6.glb", "s6.json"))
+    subprocess.run(["sox", os.path.join(root, "examples", "speech.wav"), wav, "trim", "0", "6"], check=True)
+    subprocess.run([promanim, wav, "--rig", os.path.join(root, "rigs", "pim.glb"), "--profile",
+                    os.path.join(root, "profiles", "pim.json"), "-o", glb_out, "--schedule-out", sched],
+                   check=True, capture_output=True)
+    with open(sched, "rb") as f:
+        text = f.read()
+    out("schedule", "pim_6s.json", text)
+    short = json.loads(text)
+    short["duration_s"] = 2.0
+    short["jaw_open"]["values"] = short["jaw_open"]["values"][:200]
+    for key in ("clips", "blinks", "brows", "mouth", "gaze"):
+        short[key] = [e for e in short[key] if max(v for k, v in e.items() if k.endswith("_s") and
+                                                   k not in ("close_s", "open_s", "shift_s", "blend_in_s",
+                                                             "blend_out_s")) <= 2.0][:3]
+    out("schedule", "pim_2s.json", json.dumps(short, indent=1))
+else:
+    print("make_seeds: no promanim at %s: schedule seeds not made (build first)" % promanim)
+shutil.rmtree(tmp)

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets (clang-14, ASan + UBSan) in build-fuzz/ and runs each for a given time.
 #   scripts/fuzz.sh [SECONDS] [TARGET...]     default: 60 s each, all targets, one after the other
-#   scripts/fuzz.sh 600 decode_audio read_rig  (targets: decode_audio, read_rig, parse_profile)
+#   scripts/fuzz.sh 600 decode_audio read_rig  (targets: decode_audio, read_rig, parse_profile, read_schedule)
 # The seed corpus (fuzz/corpus/<name>, read only) is combined with a working corpus in
 # build-fuzz/corpus/<name>, which grows across runs; crashes land in build-fuzz/crashes/<name>/.
 # Each run is one process on one core (libFuzzer's default without -jobs/-fork), polite on a shared
@@ -13,7 +13,7 @@ cd "$(dirname "$0")/.."
 seconds="${1:-60}"
 shift || true
 targets=("$@")
-((${#targets[@]})) || targets=(decode_audio read_rig parse_profile)
+((${#targets[@]})) || targets=(decode_audio read_rig parse_profile read_schedule)
 
 command -v clang++-14 >/dev/null || { echo "fuzz: clang++-14 missing (apt-get install clang-14 libclang-rt-14-dev)"; exit 2; }
 build=build-fuzz
@@ -22,7 +22,7 @@ if [[ ! -f $build/CMakeCache.txt ]]; then
 fi
 cmake --build "$build" -j"${PROMANIM_JOBS:-2}" --target "${targets[@]/#/fuzz_}" >/dev/null
 
-declare -A dict=([decode_audio]=audio [read_rig]=rig [parse_profile]=profile)
+declare -A dict=([decode_audio]=audio [read_rig]=rig [parse_profile]=profile [read_schedule]=schedule)
 status=0
 for t in "${targets[@]}"; do
   seed="fuzz/corpus/${dict[$t]}"
@@ -40,6 +40,6 @@ for t in "${targets[@]}"; do
     echo "fuzz: $t FOUND A PROBLEM; inputs in $crashes/, see $log"
     status=1
   fi
-  grep -E '^#[0-9]+ +(DONE|pulse)' "$log" | tail -1 || true
+  grep -E '^#[0-9]+[[:space:]]+(DONE|pulse)' "$log" | tail -1 || true
 done
 exit $status

@@ -187,6 +187,10 @@ TEST_CASE("bad audio inputs are refused or accepted as documented", "[bad-input]
                            "3", "sine", "300"});
         write_bytes(dir / "cut.flac", test::read_text(dir / "full.flac").substr(0, 30));
         refuse("FLAC cut inside its header", dir / "cut.flac", 3, {"not audio"});
+        const std::string flac = test::read_text(dir / "full.flac");
+        write_bytes(dir / "half.flac", flac.substr(0, flac.size() / 2));
+        // Cut inside a compressed frame the decoder loses sync: that is damage, not a short file.
+        refuse("FLAC cut inside a frame", dir / "half.flac", 3, {"could not be read after frame", "damaged"});
     } else {
         WARN("sox missing: the truncated FLAC case is skipped (scripts/setup.sh installs it)");
     }
@@ -204,6 +208,21 @@ TEST_CASE("bad audio inputs are refused or accepted as documented", "[bad-input]
     test::write_wav_pcm16(dir / "noise.wav", noise, 16000);
     expect_accepted("pure noise", args_for(dir / "noise.wav", kRig, kProfile, dir / "noise.glb"), dir / "noise.glb",
                     "promanim: warning:");
+    // A WAV whose header announces 2 s but whose data stops after 1 s (a recorder that died): the
+    // second that is there is animated, and the user is told what is missing.
+    {
+        const std::vector<float> second = tone(1.0, 16000);
+        std::string data(second.size() * 2, '\0');
+        for (std::size_t i = 0; i < second.size(); ++i) {
+            const auto v = static_cast<std::int16_t>(std::lround(second[i] * 32767.0f));
+            data[2 * i] = static_cast<char>(v & 0xFF);
+            data[2 * i + 1] = static_cast<char>((v >> 8) & 0xFF);
+        }
+        write_bytes(dir / "truncated.wav", wav_header(1, 16, 16000, 64000) + data);
+        expect_accepted("truncated WAV (data shorter than its header says)",
+                        args_for(dir / "truncated.wav", kRig, kProfile, dir / "truncated.glb"), dir / "truncated.glb",
+                        "truncated.wav: is truncated: its header announces 2.000 s of audio but the data ends at 1.000 s");
+    }
     test::write_wav_pcm16(dir / "one.wav", {0.25f}, 16000);
     expect_accepted("one-sample audio", args_for(dir / "one.wav", kRig, kProfile, dir / "one.glb"), dir / "one.glb", "");
     // libsndfile recognises formats by their content, so an MP3 named .wav is read as the MP3 it is.

@@ -28,6 +28,7 @@ struct Audio {
     int sample_rate_hz = 0;
     std::vector<float> samples;  // finite, nominally within [-1, 1]
     AudioSourceInfo source;
+    std::vector<std::string> warnings;  // accepted but worth telling the user (e.g. a truncated file)
 
     double duration_s() const {
         return sample_rate_hz > 0 ? static_cast<double>(samples.size()) / sample_rate_hz : 0.0;

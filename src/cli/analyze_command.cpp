@@ -52,6 +52,7 @@ int analyze(const AnalyzeOptions& o) {
     for (const auto& [path, format] : outputs)
         write_file_atomically(path, export_tags(analysis, format, audio_path.filename().string()));
     if (!o.quiet) {
+        for (const std::string& w : audio.warnings) std::cerr << "promanim: warning: " << w << "\n";
         for (const std::string& w : analysis.warnings) std::cerr << "promanim: warning: " << w << "\n";
         std::size_t level3 = 0;
         for (const Vowel& v : analysis.vowels) level3 += v.prominence == 3;

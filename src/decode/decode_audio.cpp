@@ -33,6 +33,7 @@
 #include <limits>
 #include <memory>
 #include <new>
+#include <optional>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -361,6 +362,30 @@ Audio decode_audio(const std::filesystem::path& path, const DecodeParams& params
                                               "(the file is empty, truncated or damaged); "
                                               "export the audio again"));
     audio.source.frames = frames_read;
+    // A recorder that stopped mid-write leaves a header announcing more than there is. What is
+    // there is real speech, so it is animated, but the user must hear that the end is missing.
+    // FLAC and friends keep the announced length in info.frames; for WAV-like containers
+    // libsndfile clamps info.frames to the file and says so only in its log ("data : N (should be
+    // M)"), in bytes of sample data.
+    std::optional<double> announced_s;
+    if (frames_known && frames_read < info.frames) announced_s = static_cast<double>(info.frames) / rate;
+    if (!announced_s) {
+        std::string log(8192, '\0');
+        sf_command(snd.get(), SFC_GET_LOG_INFO, log.data(), static_cast<int>(log.size()));
+        const std::size_t at = log.find("\ndata : ");
+        if (at != std::string::npos) {
+            const std::string line = log.substr(at + 8, log.find('\n', at + 1) - at - 8);
+            long long said = 0, held = 0;
+            if (std::sscanf(line.c_str(), "%lld (should be %lld)", &said, &held) == 2 && held > 0 && said > held)
+                announced_s = static_cast<double>(frames_read) * static_cast<double>(said) /
+                              static_cast<double>(held) / rate;
+        }
+    }
+    if (announced_s)
+        audio.warnings.push_back(path.string() + ": is truncated: its header announces " +
+                                 format_seconds(*announced_s) + " of audio but the data ends at " +
+                                 format_seconds(static_cast<double>(frames_read) / rate) +
+                                 "; animating what is there");
 
     rs.finish();
     // A non-empty file always gives at least one sample, even when round(n * to / from) is 0

@@ -160,6 +160,7 @@ RunReport run_pipeline(const RunRequest& request) {
 
     const Audio audio = decode_audio(request.audio, profile.decode);
     report.audio_s = audio.duration_s();
+    for (const std::string& w : audio.warnings) report.warnings.push_back(w);
     clock.lap("decode");
 
     const SpeechAnalysis analysis = analyse_speech(audio, profile.analysis);

@@ -53,7 +53,7 @@ struct VowelDetectParams {
     double silence_gate_db = 30.0;     // peak must be within this of the file's reference level; [5, 80] dB
     double reference_percentile = 0.95;  // which frame level is "the file's level"; [0.5, 1]
     double onset_drop_db = 4.5;        // boundary refinement: onset/offset where the contour is this far
-    double offset_drop_db = 6.0;       // below the peak (inside the derivative extrema); [0, 30] dB, 0 = off
+    double offset_drop_db = 4.5;       // below the peak (inside the derivative extrema); [0, 30] dB, 0 = off
     double min_voiced_fraction = 0.4;  // share of pitch frames in the vowel that must be voiced; [0, 1]
 };
 

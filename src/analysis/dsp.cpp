@@ -10,6 +10,12 @@
 
 namespace promanim::analysis {
 
+namespace {
+// Four floats processed together (GCC/Clang vector extension: plain SSE/NEON, no intrinsics).
+typedef float Lanes __attribute__((vector_size(16)));
+Lanes splat(float v) { return Lanes{v, v, v, v}; }
+}  // namespace
+
 std::vector<float> decimate(const std::vector<float>& x, int factor) {
     if (factor <= 1) return x;
     // 24 taps per factor: Hann transition ~3.1 * rate / taps, so the band above 0.9 of the new Nyquist
@@ -28,31 +34,55 @@ std::vector<float> decimate(const std::vector<float>& x, int factor) {
     for (auto& v : h) v = static_cast<float>(v / sum);
     const auto n = static_cast<std::ptrdiff_t>(x.size());
     std::vector<float> out(static_cast<std::size_t>((n + factor - 1) / factor));
-    for (std::size_t o = 0; o < out.size(); ++o) {
-        const std::ptrdiff_t c = static_cast<std::ptrdiff_t>(o) * factor;
+    const auto outputs = static_cast<std::ptrdiff_t>(out.size());
+    const float* hc = h.data() + half;
+    // Edges: taps outside the signal count as zero.
+    auto edge_output = [&](std::ptrdiff_t o) {
+        const std::ptrdiff_t c = o * factor;
         float acc = 0.0f;
-        if (c - half >= 0 && c + half < n) {
-            // Symmetric taps, four independent partial sums (the hot loop of the whole stage).
-            const float* px = x.data() + c;
-            const float* hc = h.data() + half;
-            float a0 = hc[0] * px[0], a1 = 0.0f, a2 = 0.0f, a3 = 0.0f;
-            int k = 1;
-            for (; k + 3 <= half; k += 4) {
-                a0 += hc[k] * (px[k] + px[-k]);
-                a1 += hc[k + 1] * (px[k + 1] + px[-k - 1]);
-                a2 += hc[k + 2] * (px[k + 2] + px[-k - 2]);
-                a3 += hc[k + 3] * (px[k + 3] + px[-k - 3]);
-            }
-            for (; k <= half; ++k) a0 += hc[k] * (px[k] + px[-k]);
-            acc = (a0 + a1) + (a2 + a3);
-        } else {
-            for (int k = -half; k <= half; ++k) {
-                const std::ptrdiff_t i = c + k;
-                if (i >= 0 && i < n) acc += h[k + half] * x[i];
-            }
+        for (int k = -half; k <= half; ++k) {
+            const std::ptrdiff_t i = c + k;
+            if (i >= 0 && i < n) acc += h[k + half] * x[i];
         }
-        out[o] = acc;
+        return acc;
+    };
+    // Interior: symmetric taps, four independent partial sums (the hot loop of the whole stage), and
+    // four outputs at once, one per vector lane; each lane does the scalar sequence of operations, so
+    // the result does not depend on which outputs share a vector.
+    const std::ptrdiff_t first = (half + factor - 1) / factor;  // first o with o * factor - half >= 0
+    const std::ptrdiff_t last = n - 1 - half >= 0 ? (n - 1 - half) / factor : -1;  // last o with o * factor + half < n
+    std::ptrdiff_t o = 0;
+    for (; o < std::min(first, outputs); ++o) out[o] = edge_output(o);
+    const std::ptrdiff_t f = factor;
+    auto lanes_at = [f](const float* p) { return Lanes{p[0], p[f], p[2 * f], p[3 * f]}; };
+    for (; o + 3 <= last; o += 4) {
+        const float* px = x.data() + o * factor;
+        Lanes a0 = splat(hc[0]) * lanes_at(px), a1{}, a2{}, a3{};
+        int k = 1;
+        for (; k + 3 <= half; k += 4) {
+            a0 += splat(hc[k]) * (lanes_at(px + k) + lanes_at(px - k));
+            a1 += splat(hc[k + 1]) * (lanes_at(px + k + 1) + lanes_at(px - k - 1));
+            a2 += splat(hc[k + 2]) * (lanes_at(px + k + 2) + lanes_at(px - k - 2));
+            a3 += splat(hc[k + 3]) * (lanes_at(px + k + 3) + lanes_at(px - k - 3));
+        }
+        for (; k <= half; ++k) a0 += splat(hc[k]) * (lanes_at(px + k) + lanes_at(px - k));
+        const Lanes acc = (a0 + a1) + (a2 + a3);
+        for (int l = 0; l < 4; ++l) out[o + l] = acc[l];
     }
+    for (; o <= last; ++o) {
+        const float* px = x.data() + o * factor;
+        float a0 = hc[0] * px[0], a1 = 0.0f, a2 = 0.0f, a3 = 0.0f;
+        int k = 1;
+        for (; k + 3 <= half; k += 4) {
+            a0 += hc[k] * (px[k] + px[-k]);
+            a1 += hc[k + 1] * (px[k + 1] + px[-k - 1]);
+            a2 += hc[k + 2] * (px[k + 2] + px[-k - 2]);
+            a3 += hc[k + 3] * (px[k + 3] + px[-k - 3]);
+        }
+        for (; k <= half; ++k) a0 += hc[k] * (px[k] + px[-k]);
+        out[o] = (a0 + a1) + (a2 + a3);
+    }
+    for (; o < outputs; ++o) out[o] = edge_output(o);
     return out;
 }
 

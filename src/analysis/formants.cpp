@@ -58,17 +58,18 @@ bool lpc(const std::vector<double>& frame, int order, std::vector<double>& a) {
 }
 
 // The two lowest formants of one frame, or false.
-bool frame_formants(const std::vector<float>& x, double rate, std::ptrdiff_t centre, const FormantParams& p, double& f1, double& f2) {
+bool frame_formants(const std::vector<float>& x, double rate, std::ptrdiff_t centre, const FormantParams& p,
+                    const std::vector<double>& window, double& f1, double& f2) {
     const auto half = static_cast<std::ptrdiff_t>(std::llround(0.5 * p.window_ms / 1000.0 * rate));
     const auto n = static_cast<std::ptrdiff_t>(x.size());
     if (half < 4 || centre - half - 1 < 0 || centre + half >= n) return false;
     const double pre = p.preemphasis_hz > 0.0 ? std::exp(-2.0 * std::numbers::pi * p.preemphasis_hz / rate) : 0.0;
     const auto len = static_cast<std::size_t>(2 * half + 1);
+    if (window.size() != len) return false;
     std::vector<double> frame(len);
     for (std::size_t i = 0; i < len; ++i) {
         const std::ptrdiff_t j = centre - half + static_cast<std::ptrdiff_t>(i);
-        const double w = 0.5 - 0.5 * std::cos(2.0 * std::numbers::pi * (static_cast<double>(i) + 0.5) / static_cast<double>(len));
-        frame[i] = w * (static_cast<double>(x[j]) - pre * static_cast<double>(x[j - 1]));
+        frame[i] = window[i] * (static_cast<double>(x[j]) - pre * static_cast<double>(x[j - 1]));
     }
     const int order = std::clamp(p.lpc_order, 2, 32);
     std::vector<double> a;
@@ -102,12 +103,18 @@ double median_of(std::vector<double> v) {
 
 void measure_formants(std::vector<Vowel>& vowels, const std::vector<float>& x, double rate, const FormantParams& p) {
     if (!p.enabled || x.empty() || rate <= 0.0) return;
+    // The Hann window once, not per frame (its cosines were a visible share of the stage).
+    const auto half = static_cast<std::ptrdiff_t>(std::llround(0.5 * p.window_ms / 1000.0 * rate));
+    const auto len = static_cast<std::size_t>(2 * std::max<std::ptrdiff_t>(half, 0) + 1);
+    std::vector<double> window(len);
+    for (std::size_t i = 0; i < len; ++i)
+        window[i] = 0.5 - 0.5 * std::cos(2.0 * std::numbers::pi * (static_cast<double>(i) + 0.5) / static_cast<double>(len));
     for (auto& v : vowels) {
         std::vector<double> f1s, f2s;
         for (double dt : {-0.01, 0.0, 0.01}) {
             const double t = std::clamp(v.peak_s + dt, v.onset_s, v.offset_s);
             double f1 = 0.0, f2 = 0.0;
-            if (frame_formants(x, rate, static_cast<std::ptrdiff_t>(std::llround(t * rate)), p, f1, f2)) {
+            if (frame_formants(x, rate, static_cast<std::ptrdiff_t>(std::llround(t * rate)), p, window, f1, f2)) {
                 f1s.push_back(f1);
                 f2s.push_back(f2);
             }

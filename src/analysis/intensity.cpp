@@ -20,8 +20,35 @@ Contour gaussian_intensity_db(const std::vector<float>& x, double rate, const In
     const auto n = static_cast<std::ptrdiff_t>(x.size());
     const auto frames = static_cast<std::size_t>(std::floor(static_cast<double>(n - 1) / rate / out.step_s)) + 1;
     out.values.resize(frames);
-    for (std::size_t f = 0; f < frames; ++f) {
-        const auto c = static_cast<std::ptrdiff_t>(std::llround(out.time_at(f) * rate));
+    auto level_db = [](double e, double ws) {
+        const double mean = ws > 0.0 ? e / ws : 0.0;
+        return static_cast<float>(std::max(-150.0, 10.0 * std::log10(std::max(mean, 1e-15))));
+    };
+    auto centre_of = [&](std::size_t f) { return static_cast<std::ptrdiff_t>(std::llround(out.time_at(f) * rate)); };
+    // Frames whose window lies inside the signal all have the same weight sum (the same additions in
+    // the same order), so it is summed once; their energies go four frames at a time, one per vector
+    // lane, each lane summing in the scalar order (the same bits as one frame at a time).
+    double ws_full = 0.0;
+    for (double wi : w) ws_full += wi;
+    typedef double Lanes __attribute__((vector_size(32)));
+    std::size_t f = 0;
+    while (f < frames) {
+        const std::ptrdiff_t c = centre_of(f);
+        bool inside4 = f + 4 <= frames && c - half >= 0;
+        std::ptrdiff_t cs[4] = {c, 0, 0, 0};
+        for (std::size_t l = 1; inside4 && l < 4; ++l) cs[l] = centre_of(f + l);
+        inside4 = inside4 && cs[3] + half <= n - 1;
+        if (inside4) {
+            Lanes e{};
+            for (std::ptrdiff_t k = -half; k <= half; ++k) {
+                const double wi = w[static_cast<std::size_t>(k + half)];
+                const Lanes xi{x[cs[0] + k], x[cs[1] + k], x[cs[2] + k], x[cs[3] + k]};
+                e += wi * xi * xi;
+            }
+            for (std::size_t l = 0; l < 4; ++l) out.values[f + l] = level_db(e[l], ws_full);
+            f += 4;
+            continue;
+        }
         const std::ptrdiff_t lo = std::max<std::ptrdiff_t>(0, c - half);
         const std::ptrdiff_t hi = std::min<std::ptrdiff_t>(n - 1, c + half);
         double e = 0.0, ws = 0.0;
@@ -30,8 +57,8 @@ Contour gaussian_intensity_db(const std::vector<float>& x, double rate, const In
             e += wi * static_cast<double>(x[i]) * x[i];
             ws += wi;
         }
-        const double mean = ws > 0.0 ? e / ws : 0.0;
-        out.values[f] = static_cast<float>(std::max(-150.0, 10.0 * std::log10(std::max(mean, 1e-15))));
+        out.values[f] = level_db(e, ws);
+        ++f;
     }
     return out;
 }

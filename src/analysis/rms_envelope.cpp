@@ -22,15 +22,36 @@ Contour rms_envelope_db(const Audio& audio, const EnvelopeParams& params) {
     out.values.resize(frames);
 
     // Each window is summed directly (about 3 samples per sample at the defaults): no prefix array, so
-    // memory stays at one float per hop even for hours of audio.
-    for (std::size_t f = 0; f < frames; ++f) {
-        const auto centre = std::llround(out.time_at(f) * rate);
+    // memory stays at one float per hop even for hours of audio. Windows that lie inside the signal go
+    // four at a time, one per vector lane, each lane summing in the scalar order (the same bits).
+    auto level_db = [](double energy) {
+        return static_cast<float>(std::max(-120.0, 10.0 * std::log10(std::max(energy, 1e-12))));
+    };
+    auto centre_of = [&](std::size_t f) { return static_cast<std::int64_t>(std::llround(out.time_at(f) * rate)); };
+    typedef double Lanes __attribute__((vector_size(32)));
+    const float* s = audio.samples.data();
+    std::size_t f = 0;
+    while (f < frames) {
+        const std::int64_t centre = centre_of(f);
+        if (f + 4 <= frames && centre - half >= 0 && centre_of(f + 3) + half <= n) {
+            std::int64_t lo[4];
+            for (std::size_t l = 0; l < 4; ++l) lo[l] = centre_of(f + l) - half;
+            Lanes energy{};
+            for (std::int64_t i = 0; i < 2 * half; ++i) {
+                const Lanes v{s[lo[0] + i], s[lo[1] + i], s[lo[2] + i], s[lo[3] + i]};
+                energy += v * v;
+            }
+            for (std::size_t l = 0; l < 4; ++l) out.values[f + l] = level_db(energy[l] / static_cast<double>(2 * half));
+            f += 4;
+            continue;
+        }
         const std::int64_t lo = std::clamp<std::int64_t>(centre - half, 0, n);
         const std::int64_t hi = std::clamp<std::int64_t>(centre + half, 0, n);
         double energy = 0.0;
         for (std::int64_t i = lo; i < hi; ++i) energy += static_cast<double>(audio.samples[i]) * audio.samples[i];
         if (hi > lo) energy /= static_cast<double>(hi - lo);
-        out.values[f] = static_cast<float>(std::max(-120.0, 10.0 * std::log10(std::max(energy, 1e-12))));
+        out.values[f] = level_db(energy);
+        ++f;
     }
     return out;
 }

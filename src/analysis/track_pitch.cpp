@@ -8,7 +8,10 @@
 //  - a Viterbi path with octave_jump_cost * |log2(f1 / f2)| between voiced candidates and
 //    voiced_unvoiced_cost across a voicing change picks one candidate per frame.
 // The signal is first decimated to ~analysis_rate_hz (8 kHz: a 600 Hz ceiling needs far less), which
-// keeps 60 minutes of speech at a few hundred milliseconds. Eigen's FFT stays in this file.
+// keeps 60 minutes of speech at a few hundred milliseconds.
+// The autocorrelations are the hot loop of the whole stage: they go through BatchAutocorrelation, four
+// frames at once in the lanes of a 4-float vector with exactly Eigen's kissfft arithmetic, and only
+// frames whose voiced candidates could win get one.
 #include <algorithm>
 #include <cmath>
 #include <complex>
@@ -27,6 +30,154 @@ struct Candidate {
     float r = 0.0f;   // autocorrelation peak
     float strength = 0.0f;
 };
+
+// Four floats processed together (GCC/Clang vector extension: plain SSE/NEON, no intrinsics).
+typedef float Lanes __attribute__((vector_size(16)));
+
+// Autocorrelations of four frames at once, one per vector lane, through exactly the arithmetic of
+// Eigen's kissfft real transform of size nfft (the radix-4/2 stages, their twiddles, the real-signal
+// packing and the 1/nfft scale), so each lane is bit-identical to Eigen::FFT<float> fwd, |X|^2, inv
+// on that frame alone: four transforms for the price of about one.
+class BatchAutocorrelation {
+public:
+    static constexpr int kSlots = 4;
+
+    explicit BatchAutocorrelation(std::size_t nfft) : nfft_(nfft), half_(nfft / 2), in_(nfft / 2), tmp_(nfft / 2), out_(nfft / 2) {
+        const int ncfft = static_cast<int>(half_);
+        fwd_plan_.make_twiddles(ncfft, false);
+        fwd_plan_.factorize(ncfft);
+        inv_plan_.make_twiddles(ncfft, true);
+        inv_plan_.factorize(ncfft);
+        const int ncfft2 = ncfft / 2;
+        const float pi = std::acos(-1.0f);
+        for (int k = 1; k <= ncfft2; ++k)
+            real_tw_.push_back(std::exp(std::complex<float>(0.0f, -pi * (static_cast<float>(k) / static_cast<float>(ncfft) + 0.5f))));
+        clear();
+    }
+    void clear() { std::fill(in_.begin(), in_.end(), LaneComplex{}); }
+    // Signal of `slot` (after clear()), len <= nfft values, zero-padded to nfft.
+    void set(int slot, const float* v, std::size_t len) {
+        for (std::size_t i = 0; i < len; ++i) (i % 2 == 0 ? in_[i / 2].re : in_[i / 2].im)[slot] = v[i];
+    }
+    // Replaces the signals by their autocorrelations (circular, size nfft); read with at().
+    void run() {
+        // Forward: complex transform of the even/odd-packed signal, then kissfft's real recombination.
+        work(fwd_plan_, 0, out_.data(), in_.data(), 1);
+        LaneComplex* dst = out_.data();
+        const std::size_t ncfft = half_, ncfft2 = half_ / 2;
+        const LaneComplex dc{dst[0].re + dst[0].im, Lanes{}};
+        const LaneComplex nyquist{dst[0].re - dst[0].im, Lanes{}};
+        spec_.resize(ncfft + 1);
+        const Lanes h = splat(0.5f);
+        for (std::size_t k = 1; k <= ncfft2; ++k) {
+            const LaneComplex fpk = dst[k], fpnk = conj(dst[ncfft - k]);
+            const LaneComplex f1k = fpk + fpnk, f2k = fpk - fpnk;
+            const LaneComplex tw = f2k * real_tw_[k - 1];
+            spec_[k] = LaneComplex{(f1k.re + tw.re) * h, (f1k.im + tw.im) * h};
+            const LaneComplex d = conj(f1k - tw);
+            spec_[ncfft - k] = LaneComplex{d.re * h, d.im * h};
+        }
+        spec_[0] = dc;
+        spec_[ncfft] = nyquist;
+        // |X|^2 as std::norm does, as a complex with zero imaginary part.
+        for (auto& c : spec_) c = LaneComplex{c.re * c.re + c.im * c.im, Lanes{}};
+        // Inverse: kissfft's half-complex to real packing, then the inverse complex transform.
+        tmp_[0] = LaneComplex{spec_[0].re + spec_[ncfft].re, spec_[0].re - spec_[ncfft].re};
+        for (std::size_t k = 1; k <= ncfft / 2; ++k) {
+            const LaneComplex fk = spec_[k], fnkc = conj(spec_[ncfft - k]);
+            const LaneComplex fek = fk + fnkc, t = fk - fnkc;
+            const LaneComplex fok = t * std::conj(real_tw_[k - 1]);
+            tmp_[k] = fek + fok;
+            tmp_[ncfft - k] = conj(fek - fok);
+        }
+        work(inv_plan_, 0, out_.data(), tmp_.data(), 1);
+        const Lanes scale = splat(static_cast<float>(1.0 / static_cast<double>(nfft_)));
+        for (auto& c : out_) c = LaneComplex{c.re * scale, c.im * scale};
+    }
+    float at(int slot, std::size_t lag) const { return (lag % 2 == 0 ? out_[lag / 2].re : out_[lag / 2].im)[slot]; }
+
+private:
+    struct LaneComplex {
+        Lanes re{}, im{};
+        LaneComplex operator+(const LaneComplex& o) const { return {re + o.re, im + o.im}; }
+        LaneComplex operator-(const LaneComplex& o) const { return {re - o.re, im - o.im}; }
+        LaneComplex& operator+=(const LaneComplex& o) { re += o.re; im += o.im; return *this; }
+        // As std::complex<float> * std::complex<float> for finite values.
+        LaneComplex operator*(std::complex<float> w) const {
+            const Lanes c = splat(w.real()), d = splat(w.imag());
+            return {re * c - im * d, re * d + im * c};
+        }
+    };
+    using Plan = Eigen::internal::kiss_cpx_fft<float>;
+    static Lanes splat(float v) { return Lanes{v, v, v, v}; }
+    static LaneComplex conj(const LaneComplex& c) { return {c.re, -c.im}; }
+
+    // kiss_cpx_fft::work with its radix-2 and radix-4 butterflies (nfft is a power of two).
+    void work(const Plan& plan, std::size_t stage, LaneComplex* xout, const LaneComplex* xin, std::size_t fstride) {
+        const int p = plan.m_stageRadix[stage];
+        const int m = plan.m_stageRemainder[stage];
+        LaneComplex* const begin = xout;
+        LaneComplex* const end = xout + p * m;
+        if (m > 1) {
+            do {
+                work(plan, stage + 1, xout, xin, fstride * static_cast<std::size_t>(p));
+                xin += fstride;
+            } while ((xout += m) != end);
+        } else {
+            do {
+                *xout = *xin;
+                xin += fstride;
+            } while (++xout != end);
+        }
+        xout = begin;
+        const auto mm = static_cast<std::size_t>(m);
+        const std::vector<std::complex<float>>& tw = plan.m_twiddles;
+        if (p == 2) {
+            for (std::size_t k = 0; k < mm; ++k) {
+                const LaneComplex t = xout[mm + k] * tw[k * fstride];
+                xout[mm + k] = xout[k] - t;
+                xout[k] += t;
+            }
+        } else {  // p == 4
+            const Lanes sign = splat(plan.m_inverse ? -1.0f : 1.0f);
+            for (std::size_t k = 0; k < mm; ++k) {
+                const LaneComplex s0 = xout[k + mm] * tw[k * fstride];
+                const LaneComplex s1 = xout[k + 2 * mm] * tw[k * fstride * 2];
+                const LaneComplex s2 = xout[k + 3 * mm] * tw[k * fstride * 3];
+                const LaneComplex s5 = xout[k] - s1;
+                xout[k] += s1;
+                const LaneComplex s3 = s0 + s2;
+                const LaneComplex d = s0 - s2;
+                const LaneComplex s4{d.im * sign, -d.re * sign};
+                xout[k + 2 * mm] = xout[k] - s3;
+                xout[k] += s3;
+                xout[k + mm] = s5 + s4;
+                xout[k + 3 * mm] = s5 - s4;
+            }
+        }
+    }
+
+    std::size_t nfft_, half_;
+    Plan fwd_plan_, inv_plan_;
+    std::vector<std::complex<float>> real_tw_;
+    std::vector<LaneComplex> in_, tmp_, out_, spec_;
+};
+// Sequential sum, in sample order (the mean the tracker has always used, to the last bit).
+double mean_of(const std::vector<float>& x) {
+    double sum = 0.0;
+    for (float v : x) sum += v;
+    return sum / static_cast<double>(x.size());
+}
+
+// max |x - mean|; a maximum is exact in any order, so four running maxima break the dependency chain.
+double peak_deviation(const std::vector<float>& x, double mean) {
+    double m[4] = {0.0, 0.0, 0.0, 0.0};
+    std::size_t i = 0;
+    for (; i + 4 <= x.size(); i += 4)
+        for (std::size_t l = 0; l < 4; ++l) m[l] = std::max(m[l], std::abs(x[i + l] - mean));
+    for (; i < x.size(); ++i) m[0] = std::max(m[0], std::abs(x[i] - mean));
+    return std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));
+}
 }  // namespace
 
 PitchTrack track_pitch(const std::vector<float>& x, double rate, const PitchParams& p) {
@@ -49,124 +200,183 @@ PitchTrack track_pitch(const std::vector<float>& x, double rate, const PitchPara
     for (std::ptrdiff_t i = 0; i < win_len; ++i)
         window[i] = static_cast<float>(0.5 - 0.5 * std::cos(2.0 * std::numbers::pi * (static_cast<double>(i) + 0.5) / static_cast<double>(win_len)));
 
-    Eigen::FFT<float> fft;
-    std::vector<float> buf(nfft, 0.0f), ac;
-    std::vector<std::complex<float>> spec;
-    auto autocorrelate = [&](std::vector<float>& result) {
-        fft.fwd(spec, buf);
-        for (auto& c : spec) c = std::complex<float>(std::norm(c), 0.0f);
-        fft.inv(result, spec);
-    };
-    std::copy(window.begin(), window.end(), buf.begin());
-    std::vector<float> wac;
-    autocorrelate(wac);
+    // Lags min_lag - 1 .. max_lag + 1 are read below.
+    const auto lags = static_cast<std::size_t>(max_lag + 2);
+    BatchAutocorrelation batch(nfft);
+    batch.set(0, window.data(), window.size());
+    batch.run();
+    std::vector<float> wac(lags);
+    for (std::size_t lag = 0; lag < lags; ++lag) wac[lag] = batch.at(0, lag);
     const float wac0 = wac[0];
 
-    double mean_all = 0.0;
-    for (float v : x) mean_all += v;
-    mean_all /= static_cast<double>(n);
-    double global_peak = 0.0;
-    for (float v : x) global_peak = std::max(global_peak, std::abs(v - mean_all));
+    const double mean_all = mean_of(x);
+    const double global_peak = peak_deviation(x, mean_all);
 
     const int max_cand = std::max(2, p.max_candidates);
-    std::vector<Candidate> cands(frames * static_cast<std::size_t>(max_cand));
-    std::vector<int> ncand(frames, 0);
-    std::vector<float> seg(static_cast<std::size_t>(win_len));
+    const auto mc = static_cast<std::size_t>(max_cand);
     const double unvoiced_scale = p.silence_threshold / (1.0 + p.voicing_threshold);
-
-    for (std::size_t f = 0; f < frames; ++f) {
-        const auto centre = static_cast<std::ptrdiff_t>(std::llround(static_cast<double>(f) * hop * rate));
-        const std::ptrdiff_t start = centre - win_len / 2;
-        double mean = 0.0;
-        for (std::ptrdiff_t i = 0; i < win_len; ++i) {
-            const std::ptrdiff_t j = start + i;
-            seg[i] = (j >= 0 && j < n) ? x[j] : 0.0f;
-            mean += seg[i];
-        }
-        mean /= static_cast<double>(win_len);
-        double local_peak = 0.0;
-        for (std::ptrdiff_t i = 0; i < win_len; ++i) {
-            seg[i] = static_cast<float>(seg[i] - mean);
-            local_peak = std::max(local_peak, static_cast<double>(std::abs(seg[i])));
-        }
-        Candidate* c = &cands[f * static_cast<std::size_t>(max_cand)];
-        const double rel = global_peak > 0.0 ? local_peak / global_peak : 0.0;
-        c[0].strength = static_cast<float>(p.voicing_threshold + std::max(0.0, 2.0 - rel / unvoiced_scale));
-        int count = 1;
-        // Below half the silence level the unvoiced candidate outscores any voiced one by more than two
-        // voiced/unvoiced transitions, so the path never takes a voiced candidate there: skip the work.
-        if (local_peak > 0.0 && rel > 0.5 * unvoiced_scale) {
-            std::fill(buf.begin(), buf.end(), 0.0f);
-            for (std::ptrdiff_t i = 0; i < win_len; ++i) buf[i] = seg[i] * window[i];
-            autocorrelate(ac);
-            const float ac0 = ac[0];
-            if (ac0 > 0.0f) {
-                auto r_at = [&](std::ptrdiff_t lag) {
-                    return static_cast<double>(ac[lag] / ac0) / static_cast<double>(wac[lag] / wac0);
-                };
-                double rm = r_at(min_lag - 1), r0 = r_at(min_lag);
-                for (std::ptrdiff_t lag = min_lag; lag < max_lag; ++lag) {
-                    const double rp = r_at(lag + 1);
-                    if (r0 > rm && r0 >= rp && r0 > 0.5 * p.voicing_threshold) {
-                        const double d = parabolic_offset(rm, r0, rp);
-                        double r = r0 + 0.25 * (rp - rm) * d;
-                        if (r > 1.0) r = 1.0 / r;
-                        const double lag_s = (static_cast<double>(lag) + d) / rate;
-                        const double strength = r - p.octave_cost * std::log2(p.floor_hz * lag_s);
-                        Candidate cand{static_cast<float>(1.0 / lag_s), static_cast<float>(r), static_cast<float>(strength)};
-                        if (count < max_cand) {
-                            c[count++] = cand;
-                        } else {  // replace the weakest voiced candidate
-                            int weakest = 1;
-                            for (int k = 2; k < count; ++k)
-                                if (c[k].strength < c[weakest].strength) weakest = k;
-                            if (c[weakest].strength < cand.strength) c[weakest] = cand;
-                        }
-                    }
-                    rm = r0;
-                    r0 = rp;
-                }
-            }
-        }
-        ncand[f] = count;
-    }
-
-    // Viterbi over the candidates (maximise total strength minus transition costs).
     const double time_corr = 0.01 / hop;
-    std::vector<double> score(static_cast<std::size_t>(max_cand)), next(static_cast<std::size_t>(max_cand));
-    std::vector<int> back(frames * static_cast<std::size_t>(max_cand), 0);
-    for (int k = 0; k < ncand[0]; ++k) score[k] = cands[k].strength;
-    for (std::size_t f = 1; f < frames; ++f) {
-        const Candidate* prev = &cands[(f - 1) * static_cast<std::size_t>(max_cand)];
-        const Candidate* cur = &cands[f * static_cast<std::size_t>(max_cand)];
-        for (int k = 0; k < ncand[f]; ++k) {
-            double best = -std::numeric_limits<double>::infinity();
-            int arg = 0;
-            for (int j = 0; j < ncand[f - 1]; ++j) {
-                double cost = 0.0;
-                const bool pv = prev[j].f0 > 0.0f, cv = cur[k].f0 > 0.0f;
-                if (pv && cv) cost = p.octave_jump_cost * std::abs(std::log2(static_cast<double>(cur[k].f0 / prev[j].f0)));
-                else if (pv != cv) cost = p.voiced_unvoiced_cost;
-                const double s = score[j] - cost * time_corr;
-                if (s > best) {
-                    best = s;
-                    arg = j;
+    // A frame whose unvoiced candidate outscores the strongest voiced candidate it could have (r <= 1,
+    // at the shortest lag, which the octave cost favours most) by more than two voiced/unvoiced
+    // transitions is unvoiced on the best path into every candidate of the next frame, so its voiced
+    // candidates can never be chosen: it gets no autocorrelation. The margin keeps the rounding of the
+    // path scores from mattering. Below half the silence level (the rule before this bound, kept so
+    // that no parameter set changes) the same holds. The bound needs non-negative costs (the profile's
+    // ranges); the strength r - octave_cost * log2(floor * lag) is largest at one end of the lag range.
+    auto octave_term = [&](double lag) { return -p.octave_cost * std::log2(p.floor_hz * lag / rate); };
+    const double best_voiced = 1.0 + std::max({0.0, octave_term(static_cast<double>(min_lag - 1)), octave_term(static_cast<double>(max_lag + 1))});
+    const double skip_margin = 2.0 * p.voiced_unvoiced_cost * time_corr + 1e-6;
+    const bool bound_holds = p.octave_cost >= 0.0 && p.octave_jump_cost >= 0.0 && p.voiced_unvoiced_cost >= 0.0;
+
+    // Frames go in chunks: unvoiced candidates and windowed segments first, the autocorrelations
+    // four at a time, then the Viterbi step per frame in order.
+    constexpr std::size_t kChunk = 128;
+    std::vector<float> seg(static_cast<std::size_t>(win_len));
+    std::vector<float> slot_ac(BatchAutocorrelation::kSlots * lags);
+    std::vector<std::size_t> slot_frame;  // chunk-relative frame of each filled slot
+    std::vector<Candidate> chunk_cands(kChunk * mc);
+    std::vector<int> chunk_ncand(kChunk);
+
+    auto find_candidates = [&](const float* ac, Candidate* c, int& count) {
+        const float ac0 = ac[0];
+        if (!(ac0 > 0.0f)) return;
+        auto r_at = [&](std::ptrdiff_t lag) {
+            return static_cast<double>(ac[lag] / ac0) / static_cast<double>(wac[lag] / wac0);
+        };
+        double rm = r_at(min_lag - 1), r0 = r_at(min_lag);
+        for (std::ptrdiff_t lag = min_lag; lag < max_lag; ++lag) {
+            const double rp = r_at(lag + 1);
+            if (r0 > rm && r0 >= rp && r0 > 0.5 * p.voicing_threshold) {
+                const double d = parabolic_offset(rm, r0, rp);
+                double r = r0 + 0.25 * (rp - rm) * d;
+                if (r > 1.0) r = 1.0 / r;
+                const double lag_s = (static_cast<double>(lag) + d) / rate;
+                const double strength = r - p.octave_cost * std::log2(p.floor_hz * lag_s);
+                Candidate cand{static_cast<float>(1.0 / lag_s), static_cast<float>(r), static_cast<float>(strength)};
+                if (count < max_cand) {
+                    c[count++] = cand;
+                } else {  // replace the weakest voiced candidate
+                    int weakest = 1;
+                    for (int k = 2; k < count; ++k)
+                        if (c[k].strength < c[weakest].strength) weakest = k;
+                    if (c[weakest].strength < cand.strength) c[weakest] = cand;
                 }
             }
-            next[k] = best + cur[k].strength;
-            back[f * static_cast<std::size_t>(max_cand) + static_cast<std::size_t>(k)] = arg;
+            rm = r0;
+            r0 = rp;
         }
-        std::swap(score, next);
+    };
+    auto flush_batch = [&]() {
+        if (slot_frame.empty()) return;
+        batch.run();
+        for (std::size_t s = 0; s < slot_frame.size(); ++s) {
+            float* ac = &slot_ac[s * lags];
+            for (std::size_t lag = 0; lag < lags; ++lag) ac[lag] = batch.at(static_cast<int>(s), lag);
+            const std::size_t i = slot_frame[s];
+            find_candidates(ac, &chunk_cands[i * mc], chunk_ncand[i]);
+        }
+        slot_frame.clear();
+        batch.clear();
+    };
+
+    // Viterbi over the candidates (maximise total strength minus transition costs), streamed: a frame
+    // with only its unvoiced candidate is on every path, so at each such frame the path behind it is
+    // final and is traced back at once. Only the frames since the last one are kept (a voiced stretch,
+    // not the whole file), in buffers reused across stretches. The scores are accumulated exactly as a
+    // whole-file Viterbi would, so the result is the same.
+    std::vector<Candidate> cands;  // frames span_start.. of the current stretch, max_cand each
+    std::vector<int> back, ncand;
+    std::vector<double> score(mc), next(mc);
+    std::size_t span_start = 0;
+    auto trace_back = [&](std::size_t last, int k) {  // frames last down to span_start
+        for (std::size_t f = last + 1; f-- > span_start;) {
+            const std::size_t i = f - span_start;
+            const Candidate& c = cands[i * mc + static_cast<std::size_t>(k)];
+            out.f0_hz.values[f] = c.f0;
+            out.strength[f] = c.f0 > 0.0f ? c.r : 0.0f;
+            if (f > span_start) k = back[i * mc + static_cast<std::size_t>(k)];
+        }
+    };
+    auto viterbi_step = [&](std::size_t f, const Candidate* frame_cands, int count) {
+        const std::size_t i_f = f - span_start;
+        cands.resize((i_f + 1) * mc);
+        ncand.resize(i_f + 1);
+        back.resize((i_f + 1) * mc);
+        Candidate* c = &cands[i_f * mc];
+        std::copy(frame_cands, frame_cands + count, c);
+        ncand[i_f] = count;
+        if (f == 0) {
+            for (int k = 0; k < count; ++k) score[k] = c[k].strength;
+        } else {
+            const Candidate* prev = &cands[(i_f - 1) * mc];
+            const int nprev = ncand[i_f - 1];
+            for (int k = 0; k < count; ++k) {
+                double best = -std::numeric_limits<double>::infinity();
+                int arg = 0;
+                for (int j = 0; j < nprev; ++j) {
+                    double cost = 0.0;
+                    const bool pv = prev[j].f0 > 0.0f, cv = c[k].f0 > 0.0f;
+                    if (pv && cv) cost = p.octave_jump_cost * std::abs(std::log2(static_cast<double>(c[k].f0 / prev[j].f0)));
+                    else if (pv != cv) cost = p.voiced_unvoiced_cost;
+                    const double s = score[j] - cost * time_corr;
+                    if (s > best) {
+                        best = s;
+                        arg = j;
+                    }
+                }
+                next[k] = best + c[k].strength;
+                back[i_f * mc + static_cast<std::size_t>(k)] = arg;
+            }
+            std::swap(score, next);
+        }
+        if (count == 1) {  // the path goes through this frame's only candidate
+            trace_back(f, 0);
+            // This frame stays as the first of the next stretch (the next frame's back pointers refer to it).
+            std::copy(c, c + 1, cands.begin());
+            span_start = f;
+            cands.resize(mc);
+            ncand.assign(1, 1);
+            back.resize(mc);
+        }
+    };
+
+    for (std::size_t chunk_start = 0; chunk_start < frames; chunk_start += kChunk) {
+        const std::size_t chunk_len = std::min(kChunk, frames - chunk_start);
+        for (std::size_t i = 0; i < chunk_len; ++i) {
+            const std::size_t f = chunk_start + i;
+            const auto centre = static_cast<std::ptrdiff_t>(std::llround(static_cast<double>(f) * hop * rate));
+            const std::ptrdiff_t start = centre - win_len / 2;
+            double mean = 0.0;
+            for (std::ptrdiff_t k = 0; k < win_len; ++k) {
+                const std::ptrdiff_t j = start + k;
+                seg[k] = (j >= 0 && j < n) ? x[j] : 0.0f;
+                mean += seg[k];
+            }
+            mean /= static_cast<double>(win_len);
+            double local_peak = 0.0;
+            for (std::ptrdiff_t k = 0; k < win_len; ++k) {
+                seg[k] = static_cast<float>(seg[k] - mean);
+                local_peak = std::max(local_peak, static_cast<double>(std::abs(seg[k])));
+            }
+            Candidate* c = &chunk_cands[i * mc];
+            const double rel = global_peak > 0.0 ? local_peak / global_peak : 0.0;
+            c[0] = Candidate{0.0f, 0.0f, static_cast<float>(p.voicing_threshold + std::max(0.0, 2.0 - rel / unvoiced_scale))};
+            chunk_ncand[i] = 1;
+            if (local_peak > 0.0 && rel > 0.5 * unvoiced_scale &&
+                (!bound_holds || static_cast<double>(c[0].strength) - best_voiced <= skip_margin)) {
+                for (std::ptrdiff_t k = 0; k < win_len; ++k) seg[k] *= window[k];
+                batch.set(static_cast<int>(slot_frame.size()), seg.data(), seg.size());
+                slot_frame.push_back(i);
+                if (slot_frame.size() == BatchAutocorrelation::kSlots) flush_batch();
+            }
+        }
+        flush_batch();
+        for (std::size_t i = 0; i < chunk_len; ++i) viterbi_step(chunk_start + i, &chunk_cands[i * mc], chunk_ncand[i]);
     }
     int k = 0;
-    for (int j = 1; j < ncand[frames - 1]; ++j)
+    for (int j = 1; j < ncand[frames - 1 - span_start]; ++j)
         if (score[j] > score[k]) k = j;
-    for (std::size_t f = frames; f-- > 0;) {
-        const Candidate& c = cands[f * static_cast<std::size_t>(max_cand) + static_cast<std::size_t>(k)];
-        out.f0_hz.values[f] = c.f0;
-        out.strength[f] = c.f0 > 0.0f ? c.r : 0.0f;
-        if (f > 0) k = back[f * static_cast<std::size_t>(max_cand) + static_cast<std::size_t>(k)];
-    }
+    trace_back(frames - 1, k);
     return out;
 }
 

@@ -11,6 +11,7 @@
 #include <signal.h>
 #include <spawn.h>
 #include <sys/mount.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -237,6 +238,30 @@ TEST_CASE("bad audio inputs are refused or accepted as documented", "[bad-input]
             WARN("sox cannot write MP3 here (libsox-fmt-mp3): the MP3-named-.wav case is skipped");
         }
     }
+}
+
+TEST_CASE("10-hour audio is accepted with bounded memory", "[bad-input][long]") {
+#if defined(__SANITIZE_ADDRESS__)
+    // ASan's shadow memory and redzones make RSS meaningless and the run several times slower; the
+    // normal build checks this row.
+    WARN("AddressSanitizer build: the 10-hour row runs in the normal build only");
+#else
+    test::TempDir dir("tenhours");
+    write_sparse_silence(dir / "ten_hours.wav", 10 * 3600.0);
+    const test::CommandResult r = test::run_promanim(args_for(dir / "ten_hours.wav", kRig, kProfile, dir / "ten.glb"));
+    INFO("stderr: " << r.err);
+    CHECK(r.exit_code == 0);
+    CHECK(fs::exists(dir / "ten.glb"));
+    // This process's only child was that run (Catch2 runs each case in its own process under CTest),
+    // so the children's peak RSS is its peak. The bound, 0.6 GiB per hour of audio, is what
+    // docs/security.md promises (measured: 4.6 GB for these 10 h, about 0.46 GB per hour); memory is
+    // linear in duration, never in the input's rate or channel count, and the duration cap bounds it.
+    rusage usage{};
+    REQUIRE(::getrusage(RUSAGE_CHILDREN, &usage) == 0);
+    const double peak_gib = static_cast<double>(usage.ru_maxrss) / (1024.0 * 1024.0);  // ru_maxrss is in KiB
+    INFO("peak RSS " << peak_gib << " GiB");
+    CHECK(peak_gib < 0.6 * 10);
+#endif
 }
 
 TEST_CASE("bad rigs are refused by the command with exit code 4", "[bad-input]") {

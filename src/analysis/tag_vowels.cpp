@@ -87,10 +87,18 @@ void measure_broadband(std::vector<Vowel>& vowels, const std::vector<float>& x, 
         for (std::ptrdiff_t i = a; i < b; ++i) mean += x[static_cast<std::size_t>(i)];
         mean /= static_cast<double>(len);
         double energy = 0.0;
+        // cos of the Hann phase by rotation, not one std::cos per sample (a vowel is at most a few
+        // thousand samples, so the rounding drift stays near 1e-13).
+        const double step = 2.0 * std::numbers::pi / static_cast<double>(len);
+        const double cos_step = std::cos(step), sin_step = std::sin(step);
+        double c = std::cos(0.5 * step), s = std::sin(0.5 * step);
         for (std::ptrdiff_t i = 0; i < len; ++i) {
-            const double w = 0.5 - 0.5 * std::cos(2.0 * std::numbers::pi * (static_cast<double>(i) + 0.5) / static_cast<double>(len));
+            const double w = 0.5 - 0.5 * c;
             const double y = x[static_cast<std::size_t>(a + i)] - mean;
             energy += w * w * y * y;
+            const double c_next = c * cos_step - s * sin_step;
+            s = s * cos_step + c * sin_step;
+            c = c_next;
         }
         v.broadband_db = 10.0 * std::log10(std::max(1e-15, energy / rate));
     }

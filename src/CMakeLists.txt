@@ -53,6 +53,11 @@ target_link_libraries(promanim_core
   PUBLIC glm::glm
   PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json Eigen3::Eigen PkgConfig::SNDFILE PkgConfig::SAMPLERATE)
 
+# Large blocks on transparent huge pages (common/huge_page_new.cpp says why): linked into the
+# executables, never part of the library.
+add_library(promanim_allocator OBJECT common/huge_page_new.cpp)
+target_compile_options(promanim_allocator PRIVATE ${PROMANIM_WARNINGS})
+
 add_executable(promanim
   cli/main.cpp
   cli/animate_command.cpp
@@ -65,4 +70,4 @@ add_executable(promanim
 )
 target_compile_options(promanim PRIVATE ${PROMANIM_WARNINGS})
 target_include_directories(promanim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(promanim PRIVATE promanim_core CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(promanim PRIVATE promanim_allocator promanim_core CLI11::CLI11 nlohmann_json::nlohmann_json)

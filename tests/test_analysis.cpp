@@ -78,6 +78,47 @@ TEST_CASE("synthetic vowels are found with their onsets and F0", "[analysis]") {
     }
 }
 
+TEST_CASE("the streamed vowel-band intensity is the whole-file computation to the last bit", "[analysis]") {
+    // analyse_speech never holds the ~4 kHz signal or its vowel band whole (docs/analysis.md "Speed");
+    // the contour it streams must equal the straightforward chain, frame for frame and bit for bit, at
+    // a length that is not a multiple of any block and at rates that change both decimation factors.
+    using namespace analysis;
+    std::mt19937 rng(7);
+    std::normal_distribution<float> noise(0.0f, 0.002f);
+    for (int rate : {16000, 44100, 8000}) {
+        std::vector<float> x(static_cast<std::size_t>(40.0 * rate) + 1237, 0.0f);
+        for (float& v : x) v = noise(rng);
+        Audio audio;
+        audio.sample_rate_hz = rate;
+        audio.samples = std::move(x);
+        // Vowels every 0.4 s, written at 16 kHz and stretched to the file's rate by linear interpolation.
+        std::vector<float> voice;
+        for (double t = 0.2; t < 39.5; t += 0.4) add_vowel(voice, t, 0.12 + 0.1 * std::fmod(t, 1.0), 100.0 + 20.0 * std::fmod(t, 3.0), 0.1);
+        for (std::size_t i = 0; i < audio.samples.size(); ++i) {
+            const double u = static_cast<double>(i) * kRate / rate;
+            const auto j = static_cast<std::size_t>(u);
+            if (j + 1 < voice.size()) audio.samples[i] += static_cast<float>(voice[j] + (u - static_cast<double>(j)) * (voice[j + 1] - voice[j]));
+        }
+        const AnalysisParams params{};
+        const SpeechAnalysis s = analyse_speech(audio, params);
+        // The same decimation factors analyse_speech chooses.
+        const int d1 = std::max(1, static_cast<int>(std::floor(rate / std::max(1000, params.formants.analysis_rate_hz))));
+        const double rate1 = static_cast<double>(rate) / d1;
+        const double band_top = params.filter.high_hz + 0.5 * params.filter.smoothing_hz;
+        const int d2 = std::max(1, static_cast<int>(std::floor(rate1 / (3.5 * band_top))));
+        const std::vector<float> x2 = decimate(decimate(audio.samples, d1), d2);
+        const Contour whole = gaussian_intensity_db(vowel_band_filter(x2, rate1 / d2, params.filter), rate1 / d2, params.intensity);
+        INFO("rate " << rate << " d1 " << d1 << " d2 " << d2);
+        CHECK(whole.step_s == s.intensity_db.step_s);
+        CHECK(whole.start_s == s.intensity_db.start_s);
+        REQUIRE(whole.values.size() == s.intensity_db.values.size());
+        std::size_t differing = 0;
+        for (std::size_t f = 0; f < whole.values.size(); ++f) differing += whole.values[f] != s.intensity_db.values[f];
+        CHECK(differing == 0);
+        CHECK(s.vowels.size() > 50);
+    }
+}
+
 TEST_CASE("silence and noise give no vowels and a warning", "[analysis]") {
     SpeechAnalysis s = analyse_speech(make_audio(std::vector<float>(kRate, 0.0f)), AnalysisParams{});
     CHECK(s.vowels.empty());

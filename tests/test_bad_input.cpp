@@ -253,14 +253,14 @@ TEST_CASE("10-hour audio is accepted with bounded memory", "[bad-input][long]") 
     CHECK(r.exit_code == 0);
     CHECK(fs::exists(dir / "ten.glb"));
     // This process's only child was that run (Catch2 runs each case in its own process under CTest),
-    // so the children's peak RSS is its peak. The bound, 0.6 GiB per hour of audio, is what
-    // docs/security.md promises (measured: 4.6 GB for these 10 h, about 0.46 GB per hour); memory is
+    // so the children's peak RSS is its peak. The bound, 0.45 GiB per hour of audio, is what
+    // docs/security.md promises (measured: 3.5 GB for these 10 h, about 0.35 GB per hour); memory is
     // linear in duration, never in the input's rate or channel count, and the duration cap bounds it.
     rusage usage{};
     REQUIRE(::getrusage(RUSAGE_CHILDREN, &usage) == 0);
     const double peak_gib = static_cast<double>(usage.ru_maxrss) / (1024.0 * 1024.0);  // ru_maxrss is in KiB
     INFO("peak RSS " << peak_gib << " GiB");
-    CHECK(peak_gib < 0.6 * 10);
+    CHECK(peak_gib < 0.45 * 10);
 #endif
 }
 

@@ -11,7 +11,7 @@ namespace promanim {
 struct DecodeParams {
     int analysis_rate_hz = 16000;       // rate every analysis runs at; [8000, 48000] Hz
     double max_duration_s = 12.0 * 3600; // longest accepted input (a cap, not a crop); (0, 86400] s.
-                                        // 12 h: a day of recording fits; peak memory ~0.46 GB per hour of audio
+                                        // 12 h: a day of recording fits; peak memory ~0.35 GB per hour of audio
 };
 
 // What the file was before it was mixed and resampled (reported by `inspect`, kept in manifests).

@@ -2,12 +2,57 @@
 //   samples -> decimate to ~8 kHz (pitch) -> decimate to ~4 kHz -> Hann band (vowel filter)
 //   -> Gaussian intensity -> vowel events -> tags -> voice quality -> emotion -> prominence -> groups.
 // Working at reduced rates keeps memory and time proportional to the audio's duration only.
+// The ~4 kHz signal and its vowel band are streamed a block at a time (vowel_band_intensity): only the
+// 5 ms intensity contour of them is kept. The ~8 kHz signal x1 is kept whole: the pitch tracker needs
+// its global mean and peak before its first frame (so x1 would otherwise be decimated twice), and the
+// formants and broadband energy read it around each vowel.
 #include <algorithm>
 #include <cmath>
 
 #include "analysis/analysis_internal.hpp"
 
 namespace promanim {
+
+namespace {
+// gaussian_intensity_db(vowel_band_filter(decimate(x1, d2), rate2)) to the last bit, without any of
+// the whole-file intermediates: the vowel filter's overlap-add blocks pull their ~4 kHz input from the
+// decimator, and each final stretch of band signal is turned into the intensity frames whose Gaussian
+// windows it completes; band samples no later frame needs are dropped.
+Contour vowel_band_intensity(const std::vector<float>& x1, int d2, double rate2, const AnalysisParams& params) {
+    using namespace analysis;
+    const Decimator dec(d2);
+    const auto n1 = static_cast<std::ptrdiff_t>(x1.size());
+    const auto n2 = static_cast<std::size_t>(d2 > 1 ? dec.outputs(n1) : n1);
+    const GaussianIntensity intensity(rate2, n2, params.intensity);
+    Contour out;
+    out.step_s = intensity.step_s();
+    out.values.resize(intensity.frames());
+    std::vector<float> band;  // band samples band_base.. (what the next frames' windows need)
+    std::ptrdiff_t band_base = 0;
+    std::size_t next_frame = 0;
+    const std::ptrdiff_t last = static_cast<std::ptrdiff_t>(n2) - 1;
+    auto source = [&](std::size_t start, std::size_t len, float* dst) {
+        const auto o = static_cast<std::ptrdiff_t>(start);
+        if (d2 > 1) dec.run(x1.data(), 0, n1, o, o + static_cast<std::ptrdiff_t>(len), dst);
+        else std::copy_n(x1.data() + start, len, dst);
+    };
+    auto sink = [&](const float* y, std::size_t count) {
+        band.insert(band.end(), y, y + count);
+        const std::ptrdiff_t band_end = band_base + static_cast<std::ptrdiff_t>(band.size());
+        std::size_t f = next_frame;
+        while (f < intensity.frames() && std::min(last, intensity.centre(f) + intensity.half()) < band_end) ++f;
+        intensity.run(band.data(), band_base, next_frame, f, out.values.data() + next_frame);
+        next_frame = f;
+        if (next_frame < intensity.frames()) {
+            const std::ptrdiff_t keep = std::clamp<std::ptrdiff_t>(intensity.centre(next_frame) - intensity.half(), band_base, band_end);
+            band.erase(band.begin(), band.begin() + (keep - band_base));
+            band_base = keep;
+        }
+    };
+    convolve_same_streamed(n2, design_hann_band(rate2, params.filter), source, sink);
+    return out;
+}
+}  // namespace
 
 AnalysisParams paper_analysis_params() {
     AnalysisParams p;
@@ -49,15 +94,11 @@ SpeechAnalysis analyse_speech(const Audio& audio, const AnalysisParams& params) 
     const double band_top = params.filter.high_hz + 0.5 * params.filter.smoothing_hz;
     const int d2 = std::max(1, static_cast<int>(std::floor(rate1 / (3.5 * band_top))));
     const double rate2 = rate1 / d2;
-    const std::vector<float> x2 = d2 > 1 ? decimate(x1, d2) : std::vector<float>{};
-    const std::vector<float>& low = d2 > 1 ? x2 : x1;
-    const std::vector<float> band = vowel_band_filter(low, rate2, params.filter);
-
-    out.intensity_db = gaussian_intensity_db(band, rate2, params.intensity);
+    out.intensity_db = vowel_band_intensity(x1, d2, rate2, params);
     PitchTrack pitch;
     const double want = std::max(1000, params.pitch.analysis_rate_hz);
-    if (want <= rate2 * 1.05) {
-        pitch = track_pitch(low, rate2, params.pitch);
+    if (want <= rate2 * 1.05) {  // a pitch rate near the vowel band's (not the default)
+        pitch = d2 > 1 ? track_pitch(decimate(x1, d2), rate2, params.pitch) : track_pitch(x1, rate2, params.pitch);
     } else if (want <= rate1 * 1.05) {
         const int dp = std::max(1, static_cast<int>(std::floor(rate1 / want)));
         pitch = dp > 1 ? track_pitch(decimate(x1, dp), rate1 / dp, params.pitch) : track_pitch(x1, rate1, params.pitch);

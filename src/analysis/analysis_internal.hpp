@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <vector>
 
 #include "promanim/analysis.hpp"
@@ -18,9 +19,31 @@ namespace promanim::analysis {
 // --- dsp.cpp: shared signal helpers
 // Low-pass (Hann-windowed sinc, cutoff 0.45 of the new rate) and keep every factor-th sample.
 std::vector<float> decimate(const std::vector<float>& x, int factor);
+// decimate() in pieces: run() computes outputs [o_begin, o_end) of decimating a signal of n samples,
+// bit-identical to the whole-file call, from x[i - x_base] = sample i, which must hold the samples
+// [o * factor - half, o * factor + half] within [0, n) of those outputs.
+class Decimator {
+public:
+    explicit Decimator(int factor);
+    int factor() const { return factor_; }
+    std::ptrdiff_t half() const { return half_; }
+    std::ptrdiff_t outputs(std::ptrdiff_t n) const { return (n + factor_ - 1) / factor_; }
+    void run(const float* x, std::ptrdiff_t x_base, std::ptrdiff_t n, std::ptrdiff_t o_begin, std::ptrdiff_t o_end, float* out) const;
+
+private:
+    int factor_;
+    int half_;
+    std::vector<float> h_;
+};
 // Linear convolution cropped to x's length and centred on h (zero phase for a symmetric h); FFT
 // overlap-add, so cost is O(n log m).
 std::vector<float> convolve_same(const std::vector<float>& x, const std::vector<float>& h);
+// convolve_same of an x of n samples that is never whole in memory: source(start, len, dst) writes
+// x[start, start + len) to dst, block by block in order; sink(y, count) takes the next count outputs,
+// in order, as soon as they are final (same bits as convolve_same, which is this with a vector).
+using BlockSource = std::function<void(std::size_t start, std::size_t len, float* dst)>;
+using BlockSink = std::function<void(const float* y, std::size_t count)>;
+void convolve_same_streamed(std::size_t n, const std::vector<float>& h, const BlockSource& source, const BlockSink& sink);
 // Location of the vertex of the parabola through (-1, a), (0, b), (1, c), in [-1, 1].
 double parabolic_offset(double a, double b, double c);
 // Centre and spread: median and 1.4826 * MAD (robust) or mean and SD. Spread 0 when fewer than 2 values.
@@ -36,6 +59,26 @@ std::vector<float> vowel_band_filter(const std::vector<float>& x, double rate, c
 
 // --- intensity.cpp (section 2.1): Gaussian-windowed mean power in dB (Praat "To Intensity", dBFS).
 Contour gaussian_intensity_db(const std::vector<float>& x, double rate, const IntensityParams& p);
+// The same in pieces, for a signal of n samples: run() computes frames [f_begin, f_end) from
+// x[i - x_base] = sample i, which must hold samples [centre(f) - half(), centre(f) + half()] within [0, n).
+class GaussianIntensity {
+public:
+    GaussianIntensity(double rate, std::size_t n, const IntensityParams& p);
+    std::size_t frames() const { return frames_; }
+    double step_s() const { return step_s_; }
+    std::ptrdiff_t half() const { return half_; }
+    std::ptrdiff_t centre(std::size_t f) const;  // sample index of frame f's centre
+    void run(const float* x, std::ptrdiff_t x_base, std::size_t f_begin, std::size_t f_end, float* out) const;
+
+private:
+    double rate_;
+    std::ptrdiff_t n_;
+    double step_s_;
+    std::ptrdiff_t half_ = 0;
+    std::size_t frames_ = 0;
+    std::vector<double> w_;
+    double ws_full_ = 0.0;
+};
 
 // --- track_pitch.cpp: Boersma (1993).
 struct PitchTrack {

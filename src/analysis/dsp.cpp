@@ -16,47 +16,51 @@ typedef float Lanes __attribute__((vector_size(16)));
 Lanes splat(float v) { return Lanes{v, v, v, v}; }
 }  // namespace
 
-std::vector<float> decimate(const std::vector<float>& x, int factor) {
-    if (factor <= 1) return x;
+Decimator::Decimator(int factor) : factor_(std::max(1, factor)), half_(12 * factor_) {
     // 24 taps per factor: Hann transition ~3.1 * rate / taps, so the band above 0.9 of the new Nyquist
     // is attenuated before it folds; speech energy there is small and the later stages use < 0.6 of it.
-    const int half = 12 * factor;
-    const double fc = 0.45 / factor;  // cycles per input sample
-    std::vector<float> h(2 * half + 1);
+    const int half = half_;
+    const double fc = 0.45 / factor_;  // cycles per input sample
+    h_.resize(static_cast<std::size_t>(2 * half + 1));
     double sum = 0.0;
     for (int k = -half; k <= half; ++k) {
         const double t = static_cast<double>(k);
         const double sinc = k == 0 ? 2.0 * fc : std::sin(2.0 * std::numbers::pi * fc * t) / (std::numbers::pi * t);
         const double w = 0.5 + 0.5 * std::cos(std::numbers::pi * t / (half + 1));
-        h[k + half] = static_cast<float>(sinc * w);
+        h_[k + half] = static_cast<float>(sinc * w);
         sum += sinc * w;
     }
-    for (auto& v : h) v = static_cast<float>(v / sum);
-    const auto n = static_cast<std::ptrdiff_t>(x.size());
-    std::vector<float> out(static_cast<std::size_t>((n + factor - 1) / factor));
-    const auto outputs = static_cast<std::ptrdiff_t>(out.size());
-    const float* hc = h.data() + half;
+    for (auto& v : h_) v = static_cast<float>(v / sum);
+}
+
+void Decimator::run(const float* x, std::ptrdiff_t x_base, std::ptrdiff_t n, std::ptrdiff_t o_begin, std::ptrdiff_t o_end,
+                    float* out) const {
+    const int half = half_;
+    const std::ptrdiff_t f = factor_;
+    const float* hc = h_.data() + half;
+    // x[i - x_base] is input sample i; `at(c)` points at input sample c.
+    auto at = [&](std::ptrdiff_t c) { return x + (c - x_base); };
     // Edges: taps outside the signal count as zero.
     auto edge_output = [&](std::ptrdiff_t o) {
-        const std::ptrdiff_t c = o * factor;
+        const std::ptrdiff_t c = o * f;
         float acc = 0.0f;
         for (int k = -half; k <= half; ++k) {
             const std::ptrdiff_t i = c + k;
-            if (i >= 0 && i < n) acc += h[k + half] * x[i];
+            if (i >= 0 && i < n) acc += h_[k + half] * *at(i);
         }
         return acc;
     };
     // Interior: symmetric taps, four independent partial sums (the hot loop of the whole stage), and
     // four outputs at once, one per vector lane; each lane does the scalar sequence of operations, so
-    // the result does not depend on which outputs share a vector.
-    const std::ptrdiff_t first = (half + factor - 1) / factor;  // first o with o * factor - half >= 0
-    const std::ptrdiff_t last = n - 1 - half >= 0 ? (n - 1 - half) / factor : -1;  // last o with o * factor + half < n
-    std::ptrdiff_t o = 0;
-    for (; o < std::min(first, outputs); ++o) out[o] = edge_output(o);
-    const std::ptrdiff_t f = factor;
+    // the result depends neither on which outputs share a vector nor on where a block starts.
+    const std::ptrdiff_t first = (half + f - 1) / f;  // first o with o * f - half >= 0
+    const std::ptrdiff_t last = n - 1 - half >= 0 ? (n - 1 - half) / f : -1;  // last o with o * f + half < n
+    std::ptrdiff_t o = o_begin;
+    for (; o < std::min(first, o_end); ++o) out[o - o_begin] = edge_output(o);
+    const std::ptrdiff_t interior_end = std::min(last + 1, o_end);
     auto lanes_at = [f](const float* p) { return Lanes{p[0], p[f], p[2 * f], p[3 * f]}; };
-    for (; o + 3 <= last; o += 4) {
-        const float* px = x.data() + o * factor;
+    for (; o + 4 <= interior_end; o += 4) {
+        const float* px = at(o * f);
         Lanes a0 = splat(hc[0]) * lanes_at(px), a1{}, a2{}, a3{};
         int k = 1;
         for (; k + 3 <= half; k += 4) {
@@ -67,10 +71,10 @@ std::vector<float> decimate(const std::vector<float>& x, int factor) {
         }
         for (; k <= half; ++k) a0 += splat(hc[k]) * (lanes_at(px + k) + lanes_at(px - k));
         const Lanes acc = (a0 + a1) + (a2 + a3);
-        for (int l = 0; l < 4; ++l) out[o + l] = acc[l];
+        for (int l = 0; l < 4; ++l) out[o - o_begin + l] = acc[l];
     }
-    for (; o <= last; ++o) {
-        const float* px = x.data() + o * factor;
+    for (; o < interior_end; ++o) {
+        const float* px = at(o * f);
         float a0 = hc[0] * px[0], a1 = 0.0f, a2 = 0.0f, a3 = 0.0f;
         int k = 1;
         for (; k + 3 <= half; k += 4) {
@@ -80,16 +84,28 @@ std::vector<float> decimate(const std::vector<float>& x, int factor) {
             a3 += hc[k + 3] * (px[k + 3] + px[-k - 3]);
         }
         for (; k <= half; ++k) a0 += hc[k] * (px[k] + px[-k]);
-        out[o] = (a0 + a1) + (a2 + a3);
+        out[o - o_begin] = (a0 + a1) + (a2 + a3);
     }
-    for (; o < outputs; ++o) out[o] = edge_output(o);
+    for (; o < o_end; ++o) out[o - o_begin] = edge_output(o);
+}
+
+std::vector<float> decimate(const std::vector<float>& x, int factor) {
+    if (factor <= 1) return x;
+    const Decimator d(factor);
+    const auto n = static_cast<std::ptrdiff_t>(x.size());
+    std::vector<float> out(static_cast<std::size_t>(d.outputs(n)));
+    d.run(x.data(), 0, n, 0, static_cast<std::ptrdiff_t>(out.size()), out.data());
     return out;
 }
 
-std::vector<float> convolve_same(const std::vector<float>& x, const std::vector<float>& h) {
-    std::vector<float> out(x.size(), 0.0f);
-    if (x.empty() || h.empty()) return out;
+void convolve_same_streamed(std::size_t n, const std::vector<float>& h, const BlockSource& source, const BlockSink& sink) {
+    if (n == 0) return;
     const std::size_t m = h.size();
+    if (m == 0) {
+        const std::vector<float> zeros(n, 0.0f);
+        sink(zeros.data(), n);
+        return;
+    }
     std::size_t nfft = 1;
     while (nfft < 4 * m) nfft <<= 1;
     nfft = std::max<std::size_t>(nfft, 4096);
@@ -101,22 +117,43 @@ std::vector<float> convolve_same(const std::vector<float>& x, const std::vector<
     fft.fwd(H, hp);
     std::vector<float> buf(nfft), y;
     const std::size_t delay = (m - 1) / 2;
-    for (std::size_t start = 0; start < x.size(); start += block) {
-        const std::size_t len = std::min(block, x.size() - start);
+    // pending[i - done]: outputs from `done` on, which may still get a term from a later block. Each
+    // output takes at most two blocks' terms, added in block order onto 0.0f as a whole-file array would.
+    std::vector<float> pending;
+    std::size_t done = 0;
+    for (std::size_t start = 0; start < n; start += block) {
+        const std::size_t len = std::min(block, n - start);
         std::fill(buf.begin(), buf.end(), 0.0f);
-        std::copy(x.begin() + static_cast<std::ptrdiff_t>(start), x.begin() + static_cast<std::ptrdiff_t>(start + len), buf.begin());
+        source(start, len, buf.data());
         fft.fwd(X, buf);
         for (std::size_t k = 0; k < X.size(); ++k) X[k] *= H[k];
         fft.inv(y, X);
-        // y[j] is the full-convolution sample start + j; out[i] = full[i + delay].
+        // y[j] is the full-convolution sample start + j; output i = full - delay.
         for (std::size_t j = 0; j < len + m - 1 && j < y.size(); ++j) {
             const std::size_t full = start + j;
             if (full < delay) continue;
             const std::size_t i = full - delay;
-            if (i >= out.size()) break;
-            out[i] += y[j];
+            if (i >= n) break;
+            if (i - done >= pending.size()) pending.resize(i - done + 1, 0.0f);
+            pending[i - done] += y[j];
         }
+        // The next block's first term lands on output start + block - delay: everything before is final.
+        const std::size_t next = start + block;
+        const std::size_t complete = next >= n ? n : (next > delay ? next - delay : 0);
+        const std::size_t count = std::min(pending.size(), complete > done ? complete - done : 0);
+        if (count == 0) continue;
+        sink(pending.data(), count);
+        pending.erase(pending.begin(), pending.begin() + static_cast<std::ptrdiff_t>(count));
+        done += count;
     }
+}
+
+std::vector<float> convolve_same(const std::vector<float>& x, const std::vector<float>& h) {
+    std::vector<float> out;
+    out.reserve(x.size());
+    convolve_same_streamed(
+        x.size(), h, [&](std::size_t start, std::size_t len, float* dst) { std::copy_n(x.data() + start, len, dst); },
+        [&](const float* v, std::size_t count) { out.insert(out.end(), v, v + count); });
     return out;
 }
 

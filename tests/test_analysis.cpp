@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <complex>
 #include <fstream>
 #include <numbers>
 #include <random>
@@ -320,6 +321,46 @@ std::vector<float> formant_vowel(double f1, double f2, double f0, double dur) {
     return y;
 }
 }  // namespace
+
+TEST_CASE("polynomial roots: LPC-like polynomials give back the roots they were built from", "[analysis]") {
+    // Resonances as LPC gives them (conjugate pairs inside the unit circle, formant-like frequencies
+    // and bandwidths at 8 kHz), real roots, a close pair and a repeated pair; order 2 to 16.
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> freq(100.0, 3900.0), bw(30.0, 900.0), real_root(-0.95, 0.95);
+    for (int trial = 0; trial < 300; ++trial) {
+        std::vector<std::complex<double>> truth;
+        const int pairs = 1 + trial % 7, reals = trial % 3;
+        for (int k = 0; k < pairs; ++k) {
+            const double f = trial % 10 == 9 && k == 1 ? std::arg(truth[0]) * 8000.0 / (2 * std::numbers::pi) + (trial % 20 == 19 ? 0.0 : 20.0) : freq(rng);
+            const std::complex<double> z = std::polar(std::exp(-std::numbers::pi * bw(rng) / 8000.0), 2 * std::numbers::pi * f / 8000.0);
+            truth.push_back(z);
+            truth.push_back(std::conj(z));
+        }
+        for (int k = 0; k < reals; ++k) truth.emplace_back(real_root(rng), 0.0);
+        // Coefficients of prod (z - r), leading 1: real up to rounding.
+        std::vector<std::complex<double>> c{1.0};
+        for (const auto r : truth) {
+            c.push_back(0.0);
+            for (std::size_t i = c.size() - 1; i > 0; --i) c[i] -= r * c[i - 1];
+        }
+        std::vector<double> a;
+        for (const auto v : c) a.push_back(v.real());
+        std::vector<std::complex<double>> found = analysis::polynomial_roots(a);
+        INFO("trial " << trial << " order " << truth.size());
+        REQUIRE(found.size() == truth.size());
+        // Each true root has a found root near it (a repeated root is only determined to ~sqrt(eps)).
+        const double tol = trial % 20 == 19 ? 1e-6 : 1e-8;
+        for (const auto r : truth) {
+            double nearest = 1e9;
+            for (const auto z : found) nearest = std::min(nearest, std::abs(z - r));
+            CHECK(nearest < tol);
+        }
+    }
+    CHECK(analysis::polynomial_roots({1.0}).empty());
+    const auto linear = analysis::polynomial_roots({2.0, -1.0});  // 2z - 1
+    REQUIRE(linear.size() == 1);
+    CHECK(std::abs(linear[0] - 0.5) < 1e-15);
+}
 
 TEST_CASE("formants by LPC and the five vowel classes", "[analysis]") {
     struct Case { double f1, f2; const char* cls; };

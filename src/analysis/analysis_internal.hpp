@@ -1,6 +1,7 @@
 // Internal interfaces of the analysis stage (one algorithm per .cpp). Eigen stays in the .cpp files.
 #pragma once
 
+#include <complex>
 #include <cstddef>
 #include <functional>
 #include <vector>
@@ -108,6 +109,8 @@ void tag_prominence(std::vector<Vowel>& vowels, const ProminenceParams& p);
 
 // --- formants.cpp: F1/F2 by LPC at each vowel's peak (x at the pitch-analysis rate).
 void measure_formants(std::vector<Vowel>& vowels, const std::vector<float>& x, double rate, const FormantParams& p);
+// All complex roots of a[0] z^n + a[1] z^(n-1) + ... + a[n] (a[0] != 0), in no particular order.
+std::vector<std::complex<double>> polynomial_roots(const std::vector<double>& a);
 
 // --- group_vowels.cpp (section 2.2): tone units and locution groups.
 void group_vowels(SpeechAnalysis& analysis, const GroupParams& p);

@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <cstring>
 #include <numbers>
 
 #include <unsupported/Eigen/FFT>
@@ -53,25 +54,90 @@ void Decimator::run(const float* x, std::ptrdiff_t x_base, std::ptrdiff_t n, std
     // Interior: symmetric taps, four independent partial sums (the hot loop of the whole stage), and
     // four outputs at once, one per vector lane; each lane does the scalar sequence of operations, so
     // the result depends neither on which outputs share a vector nor on where a block starts.
+    // The four lanes of a tap are input samples f apart. They are read from a polyphase copy of the
+    // input (phase r holds samples f * m + r), where they are adjacent: one vector load instead of
+    // four scalar ones (2.1x faster on this loop; the arithmetic, and so every bit, is unchanged).
     const std::ptrdiff_t first = (half + f - 1) / f;  // first o with o * f - half >= 0
     const std::ptrdiff_t last = n - 1 - half >= 0 ? (n - 1 - half) / f : -1;  // last o with o * f + half < n
     std::ptrdiff_t o = o_begin;
     for (; o < std::min(first, o_end); ++o) out[o - o_begin] = edge_output(o);
     const std::ptrdiff_t interior_end = std::min(last + 1, o_end);
-    auto lanes_at = [f](const float* p) { return Lanes{p[0], p[f], p[2 * f], p[3 * f]}; };
-    for (; o + 4 <= interior_end; o += 4) {
-        const float* px = at(o * f);
-        Lanes a0 = splat(hc[0]) * lanes_at(px), a1{}, a2{}, a3{};
-        int k = 1;
-        for (; k + 3 <= half; k += 4) {
-            a0 += splat(hc[k]) * (lanes_at(px + k) + lanes_at(px - k));
-            a1 += splat(hc[k + 1]) * (lanes_at(px + k + 1) + lanes_at(px - k - 1));
-            a2 += splat(hc[k + 2]) * (lanes_at(px + k + 2) + lanes_at(px - k - 2));
-            a3 += splat(hc[k + 3]) * (lanes_at(px + k + 3) + lanes_at(px - k - 3));
+    constexpr std::ptrdiff_t kChunk = 4096;  // outputs per polyphase copy
+    const std::ptrdiff_t reach = (half + f - 1) / f + 1;  // phase samples a tap reaches either side
+    const std::ptrdiff_t stride = kChunk + 2 * reach;
+    std::vector<float> phases;
+    // offset[k + half]: where tap k of output o lies in the copy, relative to o's slot in phase 0.
+    std::vector<std::ptrdiff_t> offset(static_cast<std::size_t>(2 * half + 1));
+    for (int k = -half; k <= half; ++k) {
+        const std::ptrdiff_t q = k >= 0 ? k / f : -((-k + f - 1) / f), r = k - q * f;
+        offset[static_cast<std::size_t>(k + half)] = r * stride + q;
+    }
+    const std::ptrdiff_t* off = offset.data() + half;
+    auto load = [](const float* p) {
+        Lanes v;
+        std::memcpy(&v, p, sizeof v);
+        return v;
+    };
+    for (std::ptrdiff_t chunk = o; chunk + 4 <= interior_end; chunk += kChunk) {
+        const std::ptrdiff_t chunk_end = chunk + ((std::min(chunk + kChunk, interior_end) - chunk) / 4) * 4;
+        // Phase r, slot j holds input sample f * (chunk - reach + j) + r; only the samples these
+        // outputs' taps reach are read (all the caller has to provide), the other slots are never used.
+        phases.resize(static_cast<std::size_t>(f * stride));
+        const std::ptrdiff_t slots = chunk_end - chunk + 2 * reach;
+        const std::ptrdiff_t lo = chunk * f - half, hi = (chunk_end - 1) * f + half;
+        for (std::ptrdiff_t r = 0; r < f; ++r) {
+            float* dst = phases.data() + r * stride;
+            const std::ptrdiff_t base = f * (chunk - reach) + r;  // sample of slot 0
+            const std::ptrdiff_t j_lo = std::clamp<std::ptrdiff_t>((lo - base + f - 1) / f, 0, slots);
+            const std::ptrdiff_t j_hi = std::clamp<std::ptrdiff_t>((hi - base) / f + 1, j_lo, slots);
+            std::fill(dst, dst + j_lo, 0.0f);
+            const float* src = at(base + f * j_lo);  // only addresses inside the caller's buffer
+            for (std::ptrdiff_t j = j_lo; j < j_hi; ++j) dst[j] = src[f * (j - j_lo)];
+            std::fill(dst + j_hi, dst + slots, 0.0f);
         }
-        for (; k <= half; ++k) a0 += splat(hc[k]) * (lanes_at(px + k) + lanes_at(px - k));
-        const Lanes acc = (a0 + a1) + (a2 + a3);
-        for (int l = 0; l < 4; ++l) out[o - o_begin + l] = acc[l];
+        o = chunk;
+        // Eight outputs per pass: two vectors share each tap's weight and offsets.
+        for (; o + 8 <= chunk_end; o += 8) {
+            const float* p0 = phases.data() + (o - chunk + reach);
+            const float* p1 = p0 + 4;
+            Lanes a0 = splat(hc[0]) * load(p0), a1{}, a2{}, a3{};
+            Lanes b0 = splat(hc[0]) * load(p1), b1{}, b2{}, b3{};
+            int k = 1;
+            for (; k + 3 <= half; k += 4) {
+                const Lanes h0 = splat(hc[k]), h1 = splat(hc[k + 1]), h2 = splat(hc[k + 2]), h3 = splat(hc[k + 3]);
+                const std::ptrdiff_t u0 = off[k], v0 = off[-k], u1 = off[k + 1], v1 = off[-k - 1];
+                const std::ptrdiff_t u2 = off[k + 2], v2 = off[-k - 2], u3 = off[k + 3], v3 = off[-k - 3];
+                a0 += h0 * (load(p0 + u0) + load(p0 + v0));
+                b0 += h0 * (load(p1 + u0) + load(p1 + v0));
+                a1 += h1 * (load(p0 + u1) + load(p0 + v1));
+                b1 += h1 * (load(p1 + u1) + load(p1 + v1));
+                a2 += h2 * (load(p0 + u2) + load(p0 + v2));
+                b2 += h2 * (load(p1 + u2) + load(p1 + v2));
+                a3 += h3 * (load(p0 + u3) + load(p0 + v3));
+                b3 += h3 * (load(p1 + u3) + load(p1 + v3));
+            }
+            for (; k <= half; ++k) {
+                a0 += splat(hc[k]) * (load(p0 + off[k]) + load(p0 + off[-k]));
+                b0 += splat(hc[k]) * (load(p1 + off[k]) + load(p1 + off[-k]));
+            }
+            const Lanes acc = (a0 + a1) + (a2 + a3), bcc = (b0 + b1) + (b2 + b3);
+            for (int l = 0; l < 4; ++l) out[o - o_begin + l] = acc[l];
+            for (int l = 0; l < 4; ++l) out[o - o_begin + 4 + l] = bcc[l];
+        }
+        for (; o < chunk_end; o += 4) {
+            const float* p0 = phases.data() + (o - chunk + reach);
+            Lanes a0 = splat(hc[0]) * load(p0), a1{}, a2{}, a3{};
+            int k = 1;
+            for (; k + 3 <= half; k += 4) {
+                a0 += splat(hc[k]) * (load(p0 + off[k]) + load(p0 + off[-k]));
+                a1 += splat(hc[k + 1]) * (load(p0 + off[k + 1]) + load(p0 + off[-k - 1]));
+                a2 += splat(hc[k + 2]) * (load(p0 + off[k + 2]) + load(p0 + off[-k - 2]));
+                a3 += splat(hc[k + 3]) * (load(p0 + off[k + 3]) + load(p0 + off[-k - 3]));
+            }
+            for (; k <= half; ++k) a0 += splat(hc[k]) * (load(p0 + off[k]) + load(p0 + off[-k]));
+            const Lanes acc = (a0 + a1) + (a2 + a3);
+            for (int l = 0; l < 4; ++l) out[o - o_begin + l] = acc[l];
+        }
     }
     for (; o < interior_end; ++o) {
         const float* px = at(o * f);

@@ -53,6 +53,17 @@ target_link_libraries(promanim_core
   PUBLIC glm::glm
   PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json Eigen3::Eigen PkgConfig::SNDFILE PkgConfig::SAMPLERATE)
 
+# The analysis stage's signal loops are worth -O3 (loop vectorization and unrolling; no change to
+# floating-point semantics, so the output is the same bits as at -O2): measured on an hour of speech,
+# analysis 2.23 s -> see docs/analysis.md "Speed". Debug builds keep their -O0.
+if(NOT CMAKE_BUILD_TYPE STREQUAL "Debug")
+  set_source_files_properties(
+    analysis/rms_envelope.cpp analysis/dsp.cpp analysis/vowel_filter.cpp analysis/intensity.cpp
+    analysis/track_pitch.cpp analysis/tag_vowels.cpp analysis/voice_quality.cpp analysis/formants.cpp
+    analysis/analyse_speech.cpp
+    PROPERTIES COMPILE_OPTIONS -O3)
+endif()
+
 # Large blocks on transparent huge pages (common/huge_page_new.cpp says why): linked into the
 # executables, never part of the library.
 add_library(promanim_allocator OBJECT common/huge_page_new.cpp)

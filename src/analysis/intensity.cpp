@@ -3,6 +3,7 @@
 // whose effective Gaussian sigma is ~18 ms; that is the default. Values are dBFS of the mean power.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "analysis/analysis_internal.hpp"
 
@@ -31,27 +32,48 @@ void GaussianIntensity::run(const float* x, std::ptrdiff_t x_base, std::size_t f
         const double mean = ws > 0.0 ? e / ws : 0.0;
         return static_cast<float>(std::max(-150.0, 10.0 * std::log10(std::max(mean, 1e-15))));
     };
-    // x[i - x_base] is signal sample i. Energies go four frames at a time, one per vector lane, each
-    // lane summing in the scalar order (the same bits as one frame at a time, wherever a run starts).
+    // x[i - x_base] is signal sample i. A frame whose window lies inside the signal is a dot product
+    // of the window with the squared samples, in eight interleaved partial sums over contiguous
+    // memory (a fixed order per frame, so the bits do not depend on where a run starts); frames at
+    // the ends sum their part of the window in order.
     auto at = [&](std::ptrdiff_t i) { return static_cast<double>(x[i - x_base]); };
-    typedef double Lanes __attribute__((vector_size(32)));
-    const std::ptrdiff_t half = half_;
+    typedef double Pair __attribute__((vector_size(16)));  // one SSE register: no spills
+    const std::ptrdiff_t half = half_, taps = 2 * half_ + 1;
+    std::vector<double> squares;  // squares[j] = sample (sq_base + j) squared
+    std::ptrdiff_t sq_base = 0;
+    if (f_begin < f_end) {
+        sq_base = std::max<std::ptrdiff_t>(0, centre(f_begin) - half);
+        const std::ptrdiff_t sq_end = std::min<std::ptrdiff_t>(n_, centre(f_end - 1) + half + 1);
+        squares.resize(static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, sq_end - sq_base)));
+        for (std::size_t j = 0; j < squares.size(); ++j) {
+            const double v = at(sq_base + static_cast<std::ptrdiff_t>(j));
+            squares[j] = v * v;
+        }
+    }
+    auto load = [](const double* p) {
+        Pair v;
+        std::memcpy(&v, p, sizeof v);
+        return v;
+    };
     std::size_t f = f_begin;
     while (f < f_end) {
         const std::ptrdiff_t c = centre(f);
-        bool inside4 = f + 4 <= f_end && c - half >= 0;
-        std::ptrdiff_t cs[4] = {c, 0, 0, 0};
-        for (std::size_t l = 1; inside4 && l < 4; ++l) cs[l] = centre(f + l);
-        inside4 = inside4 && cs[3] + half <= n_ - 1;
-        if (inside4) {
-            Lanes e{};
-            for (std::ptrdiff_t k = -half; k <= half; ++k) {
-                const double wi = w_[static_cast<std::size_t>(k + half)];
-                const Lanes xi{at(cs[0] + k), at(cs[1] + k), at(cs[2] + k), at(cs[3] + k)};
-                e += wi * xi * xi;
+        if (c - half >= 0 && c + half <= n_ - 1) {
+            const double* sq = squares.data() + (c - half - sq_base);
+            const double* w = w_.data();
+            Pair e0{}, e1{}, e2{}, e3{};
+            std::ptrdiff_t k = 0;
+            for (; k + 8 <= taps; k += 8) {
+                e0 += load(w + k) * load(sq + k);
+                e1 += load(w + k + 2) * load(sq + k + 2);
+                e2 += load(w + k + 4) * load(sq + k + 4);
+                e3 += load(w + k + 6) * load(sq + k + 6);
             }
-            for (std::size_t l = 0; l < 4; ++l) out[f - f_begin + l] = level_db(e[l], ws_full_);
-            f += 4;
+            const Pair e4 = (e0 + e1) + (e2 + e3);
+            double e = e4[0] + e4[1];
+            for (; k < taps; ++k) e += w[k] * sq[k];
+            out[f - f_begin] = level_db(e, ws_full_);
+            ++f;
             continue;
         }
         const std::ptrdiff_t lo = std::max<std::ptrdiff_t>(0, c - half);
@@ -59,7 +81,7 @@ void GaussianIntensity::run(const float* x, std::ptrdiff_t x_base, std::size_t f
         double e = 0.0, ws = 0.0;
         for (std::ptrdiff_t i = lo; i <= hi; ++i) {
             const double wi = w_[static_cast<std::size_t>(i - c + half)];
-            e += wi * at(i) * at(i);
+            e += wi * (at(i) * at(i));
             ws += wi;
         }
         out[f - f_begin] = level_db(e, ws);

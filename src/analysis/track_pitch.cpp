@@ -33,6 +33,7 @@ struct Candidate {
 
 // Four floats processed together (GCC/Clang vector extension: plain SSE/NEON, no intrinsics).
 typedef float Lanes __attribute__((vector_size(16)));
+typedef double DoubleLanes __attribute__((vector_size(32)));
 
 // Autocorrelations of four frames at once, one per vector lane, through exactly the arithmetic of
 // Eigen's kissfft real transform of size nfft (the radix-4/2 stages, their twiddles, the real-signal
@@ -346,18 +347,38 @@ PitchTrack track_pitch(const std::vector<float>& x, double rate, const PitchPara
             const std::size_t f = chunk_start + i;
             const auto centre = static_cast<std::ptrdiff_t>(std::llround(static_cast<double>(f) * hop * rate));
             const std::ptrdiff_t start = centre - win_len / 2;
-            double mean = 0.0;
-            for (std::ptrdiff_t k = 0; k < win_len; ++k) {
-                const std::ptrdiff_t j = start + k;
-                seg[k] = (j >= 0 && j < n) ? x[j] : 0.0f;
-                mean += seg[k];
+            if (start >= 0 && start + win_len <= n) {
+                std::copy(x.begin() + start, x.begin() + start + win_len, seg.begin());
+            } else {
+                for (std::ptrdiff_t k = 0; k < win_len; ++k) {
+                    const std::ptrdiff_t j = start + k;
+                    seg[k] = (j >= 0 && j < n) ? x[j] : 0.0f;
+                }
+            }
+            // The mean in four interleaved partial sums, and the peak from the segment's extremes:
+            // one long chain of dependent additions and one of maxima were most of this loop's time.
+            // Rounding to float is monotonic, so max |float(s - mean)| is at the largest or smallest s.
+            DoubleLanes sum4{};
+            Lanes hi4 = Lanes{seg[0], seg[0], seg[0], seg[0]}, lo4 = hi4;
+            std::ptrdiff_t t = 0;
+            for (; t + 4 <= win_len; t += 4) {
+                const Lanes v{seg[t], seg[t + 1], seg[t + 2], seg[t + 3]};
+                sum4 += DoubleLanes{v[0], v[1], v[2], v[3]};
+                hi4 = v > hi4 ? v : hi4;
+                lo4 = v < lo4 ? v : lo4;
+            }
+            double mean = (sum4[0] + sum4[1]) + (sum4[2] + sum4[3]);
+            float hi = std::max(std::max(hi4[0], hi4[1]), std::max(hi4[2], hi4[3]));
+            float lo = std::min(std::min(lo4[0], lo4[1]), std::min(lo4[2], lo4[3]));
+            for (; t < win_len; ++t) {
+                mean += seg[t];
+                hi = std::max(hi, seg[t]);
+                lo = std::min(lo, seg[t]);
             }
             mean /= static_cast<double>(win_len);
-            double local_peak = 0.0;
-            for (std::ptrdiff_t k = 0; k < win_len; ++k) {
-                seg[k] = static_cast<float>(seg[k] - mean);
-                local_peak = std::max(local_peak, static_cast<double>(std::abs(seg[k])));
-            }
+            for (std::ptrdiff_t q = 0; q < win_len; ++q) seg[q] = static_cast<float>(seg[q] - mean);
+            const double local_peak = std::max(std::abs(static_cast<double>(static_cast<float>(hi - mean))),
+                                               std::abs(static_cast<double>(static_cast<float>(lo - mean))));
             Candidate* c = &chunk_cands[i * mc];
             const double rel = global_peak > 0.0 ? local_peak / global_peak : 0.0;
             c[0] = Candidate{0.0f, 0.0f, static_cast<float>(p.voicing_threshold + std::max(0.0, 2.0 - rel / unvoiced_scale))};

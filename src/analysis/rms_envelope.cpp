@@ -22,27 +22,36 @@ Contour rms_envelope_db(const Audio& audio, const EnvelopeParams& params) {
     out.values.resize(frames);
 
     // Each window is summed directly (about 3 samples per sample at the defaults): no prefix array, so
-    // memory stays at one float per hop even for hours of audio. Windows that lie inside the signal go
-    // four at a time, one per vector lane, each lane summing in the scalar order (the same bits).
+    // memory stays at one float per hop even for hours of audio. A window inside the signal is summed
+    // in eight interleaved partial sums held in SSE registers (a fixed order per window, so the bits
+    // do not depend on the machine); windows at the ends in order.
     auto level_db = [](double energy) {
         return static_cast<float>(std::max(-120.0, 10.0 * std::log10(std::max(energy, 1e-12))));
     };
     auto centre_of = [&](std::size_t f) { return static_cast<std::int64_t>(std::llround(out.time_at(f) * rate)); };
-    typedef double Lanes __attribute__((vector_size(32)));
+    typedef double Pair __attribute__((vector_size(16)));
+    auto pair = [](const float* p) { return Pair{static_cast<double>(p[0]), static_cast<double>(p[1])}; };
     const float* s = audio.samples.data();
+    const std::int64_t len = 2 * half;
     std::size_t f = 0;
     while (f < frames) {
         const std::int64_t centre = centre_of(f);
-        if (f + 4 <= frames && centre - half >= 0 && centre_of(f + 3) + half <= n) {
-            std::int64_t lo[4];
-            for (std::size_t l = 0; l < 4; ++l) lo[l] = centre_of(f + l) - half;
-            Lanes energy{};
-            for (std::int64_t i = 0; i < 2 * half; ++i) {
-                const Lanes v{s[lo[0] + i], s[lo[1] + i], s[lo[2] + i], s[lo[3] + i]};
-                energy += v * v;
+        if (centre - half >= 0 && centre + half <= n) {
+            const float* p = s + (centre - half);
+            Pair e0{}, e1{}, e2{}, e3{};
+            std::int64_t i = 0;
+            for (; i + 8 <= len; i += 8) {
+                const Pair v0 = pair(p + i), v1 = pair(p + i + 2), v2 = pair(p + i + 4), v3 = pair(p + i + 6);
+                e0 += v0 * v0;
+                e1 += v1 * v1;
+                e2 += v2 * v2;
+                e3 += v3 * v3;
             }
-            for (std::size_t l = 0; l < 4; ++l) out.values[f + l] = level_db(energy[l] / static_cast<double>(2 * half));
-            f += 4;
+            const Pair e4 = (e0 + e1) + (e2 + e3);
+            double energy = e4[0] + e4[1];
+            for (; i < len; ++i) energy += static_cast<double>(p[i]) * p[i];
+            out.values[f] = level_db(energy / static_cast<double>(len));
+            ++f;
             continue;
         }
         const std::int64_t lo = std::clamp<std::int64_t>(centre - half, 0, n);

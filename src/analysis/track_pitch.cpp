@@ -33,7 +33,7 @@ struct Candidate {
 
 // Four floats processed together (GCC/Clang vector extension: plain SSE/NEON, no intrinsics).
 typedef float Lanes __attribute__((vector_size(16)));
-typedef double DoubleLanes __attribute__((vector_size(32)));
+typedef double DoublePair __attribute__((vector_size(16)));
 
 // Autocorrelations of four frames at once, one per vector lane, through exactly the arithmetic of
 // Eigen's kissfft real transform of size nfft (the radix-4/2 stages, their twiddles, the real-signal
@@ -58,7 +58,12 @@ public:
     void clear() { std::fill(in_.begin(), in_.end(), LaneComplex{}); }
     // Signal of `slot` (after clear()), len <= nfft values, zero-padded to nfft.
     void set(int slot, const float* v, std::size_t len) {
-        for (std::size_t i = 0; i < len; ++i) (i % 2 == 0 ? in_[i / 2].re : in_[i / 2].im)[slot] = v[i];
+        std::size_t i = 0;
+        for (; i + 2 <= len; i += 2) {
+            in_[i / 2].re[slot] = v[i];
+            in_[i / 2].im[slot] = v[i + 1];
+        }
+        if (i < len) in_[i / 2].re[slot] = v[i];
     }
     // Replaces the signals by their autocorrelations (circular, size nfft); read with at().
     void run() {
@@ -163,10 +168,17 @@ private:
     std::vector<std::complex<float>> real_tw_;
     std::vector<LaneComplex> in_, tmp_, out_, spec_;
 };
-// Sequential sum, in sample order (the mean the tracker has always used, to the last bit).
+// Sum in four interleaved partial sums (two SSE registers), then the tail in order: a fixed order,
+// without one long chain of dependent additions over the whole file.
 double mean_of(const std::vector<float>& x) {
-    double sum = 0.0;
-    for (float v : x) sum += v;
+    DoublePair s01{}, s23{};
+    std::size_t i = 0;
+    for (; i + 4 <= x.size(); i += 4) {
+        s01 += DoublePair{x[i], x[i + 1]};
+        s23 += DoublePair{x[i + 2], x[i + 3]};
+    }
+    double sum = (s01[0] + s01[1]) + (s23[0] + s23[1]);
+    for (; i < x.size(); ++i) sum += x[i];
     return sum / static_cast<double>(x.size());
 }
 
@@ -238,12 +250,18 @@ PitchTrack track_pitch(const std::vector<float>& x, double rate, const PitchPara
     std::vector<Candidate> chunk_cands(kChunk * mc);
     std::vector<int> chunk_ncand(kChunk);
 
+    // The normalised autocorrelation r(lag) = (ac / ac0) / (wac / wac0): the window's term once, and
+    // a frame's r for all lags in one loop the compiler vectorises (element-wise, so the same bits as
+    // one lag at a time); the peak search then only compares.
+    std::vector<double> window_r(lags), frame_r(lags);
+    for (std::size_t lag = 0; lag < lags; ++lag) window_r[lag] = static_cast<double>(wac[lag] / wac0);
     auto find_candidates = [&](const float* ac, Candidate* c, int& count) {
         const float ac0 = ac[0];
         if (!(ac0 > 0.0f)) return;
-        auto r_at = [&](std::ptrdiff_t lag) {
-            return static_cast<double>(ac[lag] / ac0) / static_cast<double>(wac[lag] / wac0);
-        };
+        const std::size_t r_end = std::min(lags, static_cast<std::size_t>(max_lag) + 1);
+        for (std::size_t lag = static_cast<std::size_t>(min_lag - 1); lag < r_end; ++lag)
+            frame_r[lag] = static_cast<double>(ac[lag] / ac0) / window_r[lag];
+        auto r_at = [&](std::ptrdiff_t lag) { return frame_r[static_cast<std::size_t>(lag)]; };
         double rm = r_at(min_lag - 1), r0 = r_at(min_lag);
         for (std::ptrdiff_t lag = min_lag; lag < max_lag; ++lag) {
             const double rp = r_at(lag + 1);
@@ -358,16 +376,17 @@ PitchTrack track_pitch(const std::vector<float>& x, double rate, const PitchPara
             // The mean in four interleaved partial sums, and the peak from the segment's extremes:
             // one long chain of dependent additions and one of maxima were most of this loop's time.
             // Rounding to float is monotonic, so max |float(s - mean)| is at the largest or smallest s.
-            DoubleLanes sum4{};
+            DoublePair sum01{}, sum23{};  // two SSE registers (a 32-byte vector would live in memory)
             Lanes hi4 = Lanes{seg[0], seg[0], seg[0], seg[0]}, lo4 = hi4;
             std::ptrdiff_t t = 0;
             for (; t + 4 <= win_len; t += 4) {
                 const Lanes v{seg[t], seg[t + 1], seg[t + 2], seg[t + 3]};
-                sum4 += DoubleLanes{v[0], v[1], v[2], v[3]};
+                sum01 += DoublePair{v[0], v[1]};
+                sum23 += DoublePair{v[2], v[3]};
                 hi4 = v > hi4 ? v : hi4;
                 lo4 = v < lo4 ? v : lo4;
             }
-            double mean = (sum4[0] + sum4[1]) + (sum4[2] + sum4[3]);
+            double mean = (sum01[0] + sum01[1]) + (sum23[0] + sum23[1]);
             float hi = std::max(std::max(hi4[0], hi4[1]), std::max(hi4[2], hi4[3]));
             float lo = std::min(std::min(lo4[0], lo4[1]), std::min(lo4[2], lo4[3]));
             for (; t < win_len; ++t) {

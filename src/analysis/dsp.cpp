@@ -195,13 +195,15 @@ void convolve_same_streamed(std::size_t n, const std::vector<float>& h, const Bl
         for (std::size_t k = 0; k < X.size(); ++k) X[k] *= H[k];
         fft.inv(y, X);
         // y[j] is the full-convolution sample start + j; output i = full - delay.
-        for (std::size_t j = 0; j < len + m - 1 && j < y.size(); ++j) {
-            const std::size_t full = start + j;
-            if (full < delay) continue;
-            const std::size_t i = full - delay;
-            if (i >= n) break;
-            if (i - done >= pending.size()) pending.resize(i - done + 1, 0.0f);
-            pending[i - done] += y[j];
+        // The j with delay <= start + j < n + delay, added in order onto pending (grown once, with zeros).
+        const std::size_t j_begin = start < delay ? delay - start : 0;
+        const std::size_t j_end = std::min({len + m - 1, y.size(), n + delay - start});
+        if (j_begin < j_end) {
+            const std::size_t first = start + j_begin - delay - done;  // pending index of j_begin
+            if (first + (j_end - j_begin) > pending.size()) pending.resize(first + (j_end - j_begin), 0.0f);
+            float* dst = pending.data() + first;
+            const float* src = y.data() + j_begin;
+            for (std::size_t j = 0; j < j_end - j_begin; ++j) dst[j] += src[j];
         }
         // The next block's first term lands on output start + block - delay: everything before is final.
         const std::size_t next = start + block;

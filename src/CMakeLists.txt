@@ -54,8 +54,8 @@ target_link_libraries(promanim_core
   PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json Eigen3::Eigen PkgConfig::SNDFILE PkgConfig::SAMPLERATE)
 
 # The analysis stage's signal loops are worth -O3 (loop vectorization and unrolling; no change to
-# floating-point semantics, so the output is the same bits as at -O2): measured on an hour of speech,
-# analysis 2.23 s -> see docs/analysis.md "Speed". Debug builds keep their -O0.
+# floating-point semantics, so the output is the same bits as at -O2); docs/analysis.md "Speed" has
+# the figures. Debug builds keep their -O0.
 if(NOT CMAKE_BUILD_TYPE STREQUAL "Debug")
   set_source_files_properties(
     analysis/rms_envelope.cpp analysis/dsp.cpp analysis/vowel_filter.cpp analysis/intensity.cpp

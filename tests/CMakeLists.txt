@@ -27,8 +27,11 @@ target_compile_definitions(promanim_tests PRIVATE
 target_link_libraries(promanim_tests PRIVATE promanim_allocator promanim_core Catch2::Catch2 nlohmann_json::nlohmann_json)
 add_dependencies(promanim_tests promanim promanim-make-rig)
 
+# --warn NoTests: a ctest entry whose filter matches no test case fails instead of passing silently
+# (a ';' in a test name splits it into entries that match nothing: four tests went unrun that way).
 catch_discover_tests(promanim_tests
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+  EXTRA_ARGS --warn NoTests
   PROPERTIES TIMEOUT 300)
 
 # The review page (--report) in a real browser: Debian chromium driven by playwright-core from

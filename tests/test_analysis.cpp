@@ -383,7 +383,7 @@ TEST_CASE("formants by LPC and the five vowel classes", "[analysis]") {
     CHECK(std::string(vowel_class(Vowel{})) == "");
 }
 
-TEST_CASE("combined promoter: a louder, longer, higher vowel gets level 3; paper preset still counts", "[analysis]") {
+TEST_CASE("combined promoter: a louder, longer, higher vowel gets level 3 and the paper preset still counts", "[analysis]") {
     std::vector<Vowel> vs;
     for (int i = 0; i < 9; ++i) {
         Vowel v;

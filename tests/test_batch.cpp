@@ -200,7 +200,7 @@ TEST_CASE("shards are stable, disjoint and complete", "[batch]") {
     }
 }
 
-TEST_CASE("batch: --jobs 1 and --jobs 2 write byte-identical outputs; up-to-date and --skip-existing", "[batch]") {
+TEST_CASE("batch: --jobs 1 and --jobs 2 write byte-identical outputs and honour up-to-date and --skip-existing", "[batch]") {
     test::TempDir dir("batch");
     const std::vector<fs::path> audio{write_speechlike(dir / "ep01.wav", 140, 2.5),
                                       write_speechlike(dir / "ep02.wav", 180, 3.0),
@@ -257,7 +257,7 @@ TEST_CASE("batch: --jobs 1 and --jobs 2 write byte-identical outputs; up-to-date
     CHECK_FALSE(fs::exists(dir / "bare" / "ep01.glb.promanim.json"));
 }
 
-TEST_CASE("batch: a failing job does not stop the others; exit 1 and a summary naming it", "[batch]") {
+TEST_CASE("batch: a failing job does not stop the others and gives exit 1 with a summary naming it", "[batch]") {
     test::TempDir dir("batchfail");
     write_speechlike(dir / "a.wav", 150, 2.0);
     write_speechlike(dir / "c.wav", 200, 2.0);

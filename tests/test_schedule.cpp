@@ -93,7 +93,7 @@ TEST_CASE("blinks follow the configured rate for every interval model", "[schedu
     }
 }
 
-TEST_CASE("itype intervals stay between one blink and twice the mean; jtype is skewed", "[schedule]") {
+TEST_CASE("itype intervals stay between one blink and twice the mean and jtype is skewed", "[schedule]") {
     BlinkParams p;
     const auto itype = schedule_blinks(3600.0, p, 3);
     double shortest = 1e9, longest = 0.0;

@@ -87,23 +87,23 @@ public:
         for (int node : nodes) {
             const RigNode& n = rig_.nodes[static_cast<std::size_t>(node)];
             if (auto it = translations_.find(node); it != translations_.end()) {
-                std::vector<float> v;
-                v.reserve(3 * it->second.size());
+                std::vector<float> v(3 * it->second.size());  // written in place: an insert per key was a visible cost
+                float* out_v = v.data();
                 for (const glm::vec3& offset : it->second) {
                     const glm::vec3 t = n.translation + offset;
-                    v.insert(v.end(), {t.x, t.y, t.z});
+                    *out_v++ = t.x, *out_v++ = t.y, *out_v++ = t.z;
                 }
                 out.tracks.push_back(track(node, TrackPath::Translation, 3, std::move(v)));
             }
             if (auto it = rotations_.find(node); it != rotations_.end()) {
-                std::vector<float> v;
-                v.reserve(4 * it->second.size());
+                std::vector<float> v(4 * it->second.size());
+                float* out_v = v.data();
                 glm::quat previous = n.rotation;
                 for (const glm::quat& delta : it->second) {
                     glm::quat q = glm::normalize(n.rotation * delta);
                     if (glm::dot(q, previous) < 0.0f) q = -q;  // no sign flips between keys
                     previous = q;
-                    v.insert(v.end(), {q.x, q.y, q.z, q.w});
+                    *out_v++ = q.x, *out_v++ = q.y, *out_v++ = q.z, *out_v++ = q.w;
                 }
                 out.tracks.push_back(track(node, TrackPath::Rotation, 4, std::move(v)));
             }

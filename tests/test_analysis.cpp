@@ -282,11 +282,11 @@ TEST_CASE("dev corpus scores (score.py) and F0 against Praat", "[analysis][corpu
     // Floors: measured value minus a small margin (docs/analysis.md).
     CHECK(tot["f1"].get<double>() >= 0.96);
     CHECK(tot["onset_mae_ms"].get<double>() <= 16.8);
-    CHECK(tot["f0_median_cents"].get<double>() <= 14.0);
+    CHECK(tot["f0_median_cents"].get<double>() <= 10.0);  // the issue's goal (measured 9.4)
     CHECK(tot["f0_gross_rate"].get<double>() <= 0.01);
-    CHECK(tot["p3_accented"].get<double>() >= 0.48);
-    CHECK(tot["r3_accented"].get<double>() >= 0.45);
-    CHECK(tot["prom_spearman"].get<double>() >= 0.52);
+    CHECK(tot["p3_accented"].get<double>() >= 0.70);  // measured 0.73 (goal 0.72)
+    CHECK(tot["r3_accented"].get<double>() >= 0.45);  // the goal (measured 0.51): level 3 not made rare
+    CHECK(tot["prom_spearman"].get<double>() >= 0.58);  // measured 0.60 (goal 0.62, not met)
     const auto by = nlohmann::json::parse(test::read_text(score_json))["by_source"];
     CHECK(by["human"]["f1"].get<double>() >= 0.92);
     CHECK(by["degraded"]["f1"].get<double>() >= 0.97);

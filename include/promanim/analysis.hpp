@@ -91,22 +91,23 @@ struct ProminenceParams {
     // then a robust z-score against the utterance; the score is the weighted mean of the z-scores and
     // each level_k it exceeds promotes the vowel one level (docs/analysis.md "Prominence").
     bool combined = true;
-    int context_vowels = 1;           // neighbours each side for intensity, broadband energy and duration; [0, 5], 0 = utterance only
+    int context_vowels = 1;           // neighbours each side for peak intensity and duration; [0, 5], 0 = utterance only
+    int broadband_context_vowels = 0; // neighbours each side for broadband energy; [0, 5], 0 = utterance only
     int pitch_context_vowels = 3;     // neighbours each side for F0 max; [0, 8]
     // Default weights and thresholds were chosen on the development corpus (docs/analysis.md
     // "Prominence": a search over broad grids, then the flattest region around the best joint score of
     // level-3 precision and rank correlation, not the single best point).
     double intensity_weight = 0.0;    // peak dB of the vowel band (local contrast); [0, 4]
-    double intensity_mean_weight = 0.5;  // mean dB over the vowel (utterance z only); [0, 4]
-    double broadband_weight = 2.0;    // whole-band energy of the vowel (local contrast); [0, 4]
+    double intensity_mean_weight = 0.0;  // mean dB over the vowel (utterance z only); [0, 4]
+    double broadband_weight = 2.0;    // whole-band energy of the vowel (against broadband_context_vowels); [0, 4]
     double next_contrast_weight = 1.0;  // mean dB minus the next vowel's (a stressed vowel is usually
                                       // followed by a weaker one; the last vowel has none: centre); [0, 4]
     double duration_weight = 0.25;    // log duration (local contrast); [0, 4]
     double pitch_weight = 0.5;        // F0 max in semitones (local contrast), unvoiced counts 0; [0, 4]
     double voice_weight = 0.0;        // HNR dB (clear, modal voice), missing counts 0; [0, 4]
     double level1_k = -0.2;           // score thresholds for levels 1, 2, 3, ascending; [-3, 3]
-    double level2_k = 0.2;
-    double level3_k = 0.4;
+    double level2_k = 0.3;
+    double level3_k = 0.55;
 };
 
 // Section 2.2, Table 1: vowels -> tone units -> locution groups.

@@ -74,7 +74,7 @@ void tag_prominence_combined(std::vector<Vowel>& vs, const ProminenceParams& p) 
     }
     const std::vector<double> zi = robust_z(local_contrast(peak, p.context_vowels));
     const std::vector<double> zm = robust_z(mean);
-    const std::vector<double> zb = robust_z(local_contrast(broadband, p.context_vowels));
+    const std::vector<double> zb = robust_z(local_contrast(broadband, p.broadband_context_vowels));
     const std::vector<double> zn = robust_z(next_contrast(mean));
     const std::vector<double> zd = robust_z(local_contrast(dur, p.context_vowels));
     const std::vector<double> zp = robust_z(local_contrast(pitch, p.pitch_context_vowels));

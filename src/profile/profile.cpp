@@ -259,7 +259,10 @@ std::vector<KeySpec> make_schema() {
             "one weighted score of local-contrast features, each level_k it passes promotes a level (default); "
             "false = the paper's count of features above pitch_k/intensity_k/duration_k");
     integer("analysis.prominence.context_vowels", [a](Profile& p) -> int& { return a(p).prominence.context_vowels; },
-            "vowels", 0, 5, "neighbours on each side that intensity, broadband energy and duration are contrasted with; 0 = utterance only");
+            "vowels", 0, 5, "neighbours on each side that peak intensity and duration are contrasted with; 0 = utterance only");
+    integer("analysis.prominence.broadband_context_vowels",
+            [a](Profile& p) -> int& { return a(p).prominence.broadband_context_vowels; }, "vowels", 0, 5,
+            "neighbours on each side that broadband energy is contrasted with; 0 = utterance only");
     integer("analysis.prominence.pitch_context_vowels",
             [a](Profile& p) -> int& { return a(p).prominence.pitch_context_vowels; }, "vowels", 0, 8,
             "neighbours on each side the F0 peak is contrasted with");

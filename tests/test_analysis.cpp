@@ -286,7 +286,7 @@ TEST_CASE("dev corpus scores (score.py) and F0 against Praat", "[analysis][corpu
     CHECK(tot["f0_gross_rate"].get<double>() <= 0.01);
     CHECK(tot["p3_accented"].get<double>() >= 0.70);  // measured 0.73 (goal 0.72)
     CHECK(tot["r3_accented"].get<double>() >= 0.45);  // the goal (measured 0.51): level 3 not made rare
-    CHECK(tot["prom_spearman"].get<double>() >= 0.58);  // measured 0.60 (goal 0.62, not met)
+    CHECK(tot["prom_spearman"].get<double>() >= 0.60);  // measured 0.625 (goal 0.62)
     const auto by = nlohmann::json::parse(test::read_text(score_json))["by_source"];
     CHECK(by["human"]["f1"].get<double>() >= 0.92);
     CHECK(by["degraded"]["f1"].get<double>() >= 0.97);
@@ -405,6 +405,39 @@ TEST_CASE("combined promoter: a louder, longer, higher vowel gets level 3 and th
     analysis::tag_prominence(b, paper_analysis_params().prominence);
     CHECK(b[4].prominence == 3);
     CHECK(b[4].prominence_score == 0.0);
+}
+
+TEST_CASE("two scores: the rise over the previous vowel sets levels 0-2 and only the accent score gives 3", "[analysis]") {
+    // Broadband levels go -30, -20, -10, -20, ... dB with one vowel far above all. Each -20 dB vowel
+    // has the same accent score, but half of them rise from -30 and half fall from -10: the stress
+    // score ranks the risers above the fallers. Only the outlier passes the accent threshold.
+    const double pattern[] = {-30.0, -20.0, -10.0, -20.0};
+    std::vector<Vowel> vs(17);
+    for (std::size_t i = 0; i < vs.size(); ++i) {
+        vs[i].onset_s = 0.3 * static_cast<double>(i), vs[i].offset_s = vs[i].onset_s + 0.1;
+        vs[i].peak_s = vs[i].onset_s + 0.05;
+        vs[i].intensity_db = vs[i].intensity_mean_db = -25.0;
+        vs[i].broadband_db = i == 16 ? 10.0 : pattern[i % 4];
+    }
+    ProminenceParams p;
+    auto a = vs;
+    analysis::tag_prominence(a, p);
+    CHECK(a[16].prominence == 3);
+    for (std::size_t i = 0; i + 1 < a.size(); ++i) {
+        INFO("vowel " << i << " score " << a[i].prominence_score);
+        CHECK(a[i].prominence < 3);
+        if (i % 4 == 1) CHECK(a[i].prominence > a[i + 2].prominence);  // riser above the faller two later
+        if (i % 4 == 1) CHECK(a[i].prominence_score == a[i + 2].prominence_score);  // same accent score
+    }
+    // Without the previous-vowel term both scores are one and the levels count the thresholds passed.
+    p.previous_contrast_weight = 0.0;
+    auto b = vs;
+    analysis::tag_prominence(b, p);
+    for (const Vowel& v : b) {
+        const double s = v.prominence_score;
+        CHECK(v.prominence == (s > p.level1_k) + (s > p.level2_k) + (s > p.level3_k));
+    }
+    CHECK(b[1].prominence == b[3].prominence);
 }
 
 TEST_CASE("broadband energy is the Hann-windowed vowel's energy with its DC offset removed", "[analysis]") {

@@ -105,7 +105,10 @@ struct ProminenceParams {
     double duration_weight = 0.25;    // log duration (local contrast); [0, 4]
     double pitch_weight = 0.5;        // F0 max in semitones (local contrast), unvoiced counts 0; [0, 4]
     double voice_weight = 0.0;        // HNR dB (clear, modal voice), missing counts 0; [0, 4]
-    double level1_k = -0.2;           // score thresholds for levels 1, 2, 3, ascending; [-3, 3]
+    double previous_contrast_weight = 1.0;  // broadband level minus the previous vowel's, in the stress
+                                      // score only (levels 0-2; level 3 comes from the accent score); [0, 4]
+    double level1_k = -0.2;           // stress-score thresholds for levels 1 and 2, accent-score threshold
+                                      // for level 3, ascending; [-3, 3]
     double level2_k = 0.3;
     double level3_k = 0.55;
 };

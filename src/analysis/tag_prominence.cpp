@@ -14,8 +14,12 @@
 //   D = log duration minus its neighbours' mean, P = F0 max (st) minus its pitch_context_vowels
 //   neighbours' mean (voiced neighbours only), H = HNR dB;
 // each becomes a robust z-score against the utterance (a missing value - unvoiced, no HNR, no
-// neighbours - is 0, i.e. "at the centre"), the score is sum(w z) / sum(w), and each of level1_k <
-// level2_k < level3_k it exceeds (strictly) promotes one level. Ties: equal scores get equal levels.
+// neighbours - is 0, i.e. "at the centre"). Two scores, because stress and accent differ: the accent
+// score sum(w z) / sum(w) (exported as prominence_score) above level3_k makes a vowel level 3; below
+// it, the stress score, which adds Q = broadband level minus the previous vowel's (stress alternates:
+// a stressed vowel stands out from the one before) with previous_contrast_weight, gives 0, 1 or 2 by
+// level1_k < level2_k (strictly above). With that weight 0 the two scores are one and the levels are
+// the count of thresholds passed. Ties: equal scores get equal levels.
 #include <algorithm>
 #include <cmath>
 #include <optional>
@@ -42,6 +46,14 @@ std::vector<std::optional<double>> local_contrast(const std::vector<std::optiona
     return out;
 }
 
+// x[i] minus x[i - 1]; missing for the first vowel or when either is missing.
+std::vector<std::optional<double>> previous_contrast(const std::vector<std::optional<double>>& x) {
+    std::vector<std::optional<double>> out(x.size());
+    for (std::size_t i = 1; i < x.size(); ++i)
+        if (x[i] && x[i - 1]) out[i] = *x[i] - *x[i - 1];
+    return out;
+}
+
 // x[i] minus x[i + 1]; missing for the last vowel or when either is missing.
 std::vector<std::optional<double>> next_contrast(const std::vector<std::optional<double>>& x) {
     std::vector<std::optional<double>> out(x.size());
@@ -50,14 +62,17 @@ std::vector<std::optional<double>> next_contrast(const std::vector<std::optional
     return out;
 }
 
-// Robust z-scores (median, 1.4826 MAD, SD when MAD is 0); missing values and no spread give 0.
+// Robust z-scores (median, 1.4826 MAD, SD when MAD is 0); missing values and no spread give 0. A
+// spread at the level of rounding (equal durations computed as offset - onset differ in the last
+// bits) is no spread: dividing by it would turn rounding noise into whole deviations.
 std::vector<double> robust_z(const std::vector<std::optional<double>>& x) {
     std::vector<double> present;
     for (const auto& v : x) if (v) present.push_back(*v);
     const Spread s = spread_of(present, true);
+    const bool spread = s.deviation > 1e-9 * std::max(1.0, std::abs(s.centre));
     std::vector<double> z(x.size(), 0.0);
     for (std::size_t i = 0; i < x.size(); ++i)
-        if (x[i] && s.deviation > 0.0) z[i] = (*x[i] - s.centre) / s.deviation;
+        if (x[i] && spread) z[i] = (*x[i] - s.centre) / s.deviation;
     return z;
 }
 
@@ -79,16 +94,18 @@ void tag_prominence_combined(std::vector<Vowel>& vs, const ProminenceParams& p) 
     const std::vector<double> zd = robust_z(local_contrast(dur, p.context_vowels));
     const std::vector<double> zp = robust_z(local_contrast(pitch, p.pitch_context_vowels));
     const std::vector<double> zh = robust_z(hnr);
+    const std::vector<double> zq = robust_z(previous_contrast(broadband));
     const double wsum = p.intensity_weight + p.intensity_mean_weight + p.broadband_weight + p.next_contrast_weight +
                         p.duration_weight + p.pitch_weight + p.voice_weight;
+    const double stress_wsum = wsum + p.previous_contrast_weight;
     for (std::size_t i = 0; i < n; ++i) {
-        const double s = wsum > 0.0 ? (p.intensity_weight * zi[i] + p.intensity_mean_weight * zm[i] +
-                                       p.broadband_weight * zb[i] + p.next_contrast_weight * zn[i] +
-                                       p.duration_weight * zd[i] + p.pitch_weight * zp[i] + p.voice_weight * zh[i]) /
-                                          wsum
-                                    : 0.0;
-        vs[i].prominence_score = s;
-        vs[i].prominence = (s > p.level1_k ? 1 : 0) + (s > p.level2_k ? 1 : 0) + (s > p.level3_k ? 1 : 0);
+        const double sum = p.intensity_weight * zi[i] + p.intensity_mean_weight * zm[i] + p.broadband_weight * zb[i] +
+                           p.next_contrast_weight * zn[i] + p.duration_weight * zd[i] + p.pitch_weight * zp[i] +
+                           p.voice_weight * zh[i];
+        const double accent = wsum > 0.0 ? sum / wsum : 0.0;
+        const double stress = stress_wsum > 0.0 ? (sum + p.previous_contrast_weight * zq[i]) / stress_wsum : 0.0;
+        vs[i].prominence_score = accent;
+        vs[i].prominence = accent > p.level3_k ? 3 : (stress > p.level1_k ? 1 : 0) + (stress > p.level2_k ? 1 : 0);
     }
 }
 }  // namespace

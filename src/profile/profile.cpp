@@ -282,12 +282,15 @@ std::vector<KeySpec> make_schema() {
         4, "weight of the F0 peak");
     num("analysis.prominence.voice_weight", [a](Profile& p) -> double& { return a(p).prominence.voice_weight; }, "", 0,
         4, "weight of the harmonics-to-noise ratio (clear, modal voice)");
+    num("analysis.prominence.previous_contrast_weight",
+        [a](Profile& p) -> double& { return a(p).prominence.previous_contrast_weight; }, "", 0, 4,
+        "weight of the vowel's broadband level above the previous vowel's, in the stress score that sets levels 0-2 only");
     num("analysis.prominence.level1_k", [a](Profile& p) -> double& { return a(p).prominence.level1_k; }, "deviations",
-        -3, 3, "combined score above which a vowel is at least level 1");
+        -3, 3, "stress score above which a vowel is at least level 1");
     num("analysis.prominence.level2_k", [a](Profile& p) -> double& { return a(p).prominence.level2_k; }, "deviations",
-        -3, 3, "combined score above which a vowel is at least level 2");
+        -3, 3, "stress score above which a vowel is at least level 2");
     num("analysis.prominence.level3_k", [a](Profile& p) -> double& { return a(p).prominence.level3_k; }, "deviations",
-        -3, 3, "combined score above which a vowel is level 3");
+        -3, 3, "accent score (prominence_score) above which a vowel is level 3");
     boolean("analysis.formants.enabled", [a](Profile& p) -> bool& { return a(p).formants.enabled; },
             "measure F1/F2 at each vowel peak (for viseme choice)");
     num("analysis.formants.window_ms", [a](Profile& p) -> double& { return a(p).formants.window_ms; }, "ms", 10, 50,

@@ -139,7 +139,7 @@ struct Vowel {
     double activation = 0.0;             // arousal proxy in [-1, 1] (docs/analysis.md)
     double evaluation = 0.0;             // valence proxy in [-1, 1] (docs/analysis.md)
     int prominence = 0;                  // 0..3 from the promoter (section 2.1, ref [22])
-    double prominence_score = 0.0;       // combined promoter score (deviations; 0 with the paper preset)
+    double prominence_score = 0.0;       // accent score of the combined promoter (deviations; level 3 above level3_k; 0 with the paper preset)
     std::optional<double> f1_hz;         // first formant at the peak (LPC), empty when not measurable
     std::optional<double> f2_hz;         // second formant at the peak (LPC)
     int tone_unit = 0;                   // index into SpeechAnalysis::tone_units

@@ -120,6 +120,54 @@ TEST_CASE("the streamed vowel-band intensity is the whole-file computation to th
     }
 }
 
+TEST_CASE("decimation equals the plain filter-and-keep in every position and in pieces", "[analysis]") {
+    // The decimator reads vector lanes from a polyphase copy; this is the definition it must match:
+    // a 24-taps-per-factor Hann-windowed sinc, zero outside the signal, every factor-th output kept.
+    // Lengths around the 8-output vector and 4096-output chunk sizes, factors 2 to 5.
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    for (int factor : {2, 3, 5}) {
+        for (std::size_t n : {std::size_t{7}, std::size_t{100}, std::size_t{8 * 4096 + 13}, std::size_t{3 * 4096 * 5 + 1}}) {
+            std::vector<float> x(n);
+            for (float& v : x) v = u(rng);
+            const analysis::Decimator d(factor);
+            const std::vector<float> y = analysis::decimate(x, factor);
+            REQUIRE(y.size() == static_cast<std::size_t>(d.outputs(static_cast<std::ptrdiff_t>(n))));
+            const int half = 12 * factor;
+            const double fc = 0.45 / factor;
+            std::vector<double> h(static_cast<std::size_t>(2 * half + 1));
+            double sum = 0.0;
+            for (int k = -half; k <= half; ++k) {
+                const double t = k, sinc = k == 0 ? 2.0 * fc : std::sin(2.0 * std::numbers::pi * fc * t) / (std::numbers::pi * t);
+                h[static_cast<std::size_t>(k + half)] = sinc * (0.5 + 0.5 * std::cos(std::numbers::pi * t / (half + 1)));
+                sum += h[static_cast<std::size_t>(k + half)];
+            }
+            double worst = 0.0;
+            for (std::size_t o = 0; o < y.size(); ++o) {
+                double ref = 0.0;
+                for (int k = -half; k <= half; ++k) {
+                    const auto i = static_cast<std::ptrdiff_t>(o) * factor + k;
+                    if (i >= 0 && i < static_cast<std::ptrdiff_t>(n)) ref += h[static_cast<std::size_t>(k + half)] / sum * x[static_cast<std::size_t>(i)];
+                }
+                worst = std::max(worst, std::abs(ref - y[o]));
+            }
+            INFO("factor " << factor << " n " << n);
+            CHECK(worst < 1e-5);
+            // In pieces, from a buffer holding only what each piece needs: the same bits.
+            std::vector<float> pieces(y.size());
+            const auto outs = static_cast<std::ptrdiff_t>(y.size());
+            for (std::ptrdiff_t b = 0; b < outs; b += 1000) {
+                const std::ptrdiff_t e = std::min(outs, b + 1000);
+                const std::ptrdiff_t lo = std::max<std::ptrdiff_t>(0, b * factor - half);
+                const std::ptrdiff_t hi = std::min<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(n), (e - 1) * factor + half + 1);
+                const std::vector<float> window(x.begin() + lo, x.begin() + hi);
+                d.run(window.data(), lo, static_cast<std::ptrdiff_t>(n), b, e, pieces.data() + b);
+            }
+            CHECK(pieces == y);
+        }
+    }
+}
+
 TEST_CASE("silence and noise give no vowels and a warning", "[analysis]") {
     SpeechAnalysis s = analyse_speech(make_audio(std::vector<float>(kRate, 0.0f)), AnalysisParams{});
     CHECK(s.vowels.empty());

@@ -52,8 +52,9 @@ void Decimator::run(const float* x, std::ptrdiff_t x_base, std::ptrdiff_t n, std
         return acc;
     };
     // Interior: symmetric taps, four independent partial sums (the hot loop of the whole stage), and
-    // four outputs at once, one per vector lane; each lane does the scalar sequence of operations, so
-    // the result depends neither on which outputs share a vector nor on where a block starts.
+    // eight outputs at once, one per lane of two vectors; each lane does the scalar sequence of
+    // operations, so the result depends neither on which outputs share a vector nor on where a block
+    // starts (the last few outputs of a run go through the scalar loop, with the same bits).
     // The four lanes of a tap are input samples f apart. They are read from a polyphase copy of the
     // input (phase r holds samples f * m + r), where they are adjacent: one vector load instead of
     // four scalar ones (2.1x faster on this loop; the arithmetic, and so every bit, is unchanged).
@@ -78,8 +79,8 @@ void Decimator::run(const float* x, std::ptrdiff_t x_base, std::ptrdiff_t n, std
         std::memcpy(&v, p, sizeof v);
         return v;
     };
-    for (std::ptrdiff_t chunk = o; chunk + 4 <= interior_end; chunk += kChunk) {
-        const std::ptrdiff_t chunk_end = chunk + ((std::min(chunk + kChunk, interior_end) - chunk) / 4) * 4;
+    for (std::ptrdiff_t chunk = o; chunk + 8 <= interior_end; chunk += kChunk) {
+        const std::ptrdiff_t chunk_end = chunk + ((std::min(chunk + kChunk, interior_end) - chunk) / 8) * 8;
         // Phase r, slot j holds input sample f * (chunk - reach + j) + r; only the samples these
         // outputs' taps reach are read (all the caller has to provide), the other slots are never used.
         phases.resize(static_cast<std::size_t>(f * stride));
@@ -95,9 +96,8 @@ void Decimator::run(const float* x, std::ptrdiff_t x_base, std::ptrdiff_t n, std
             for (std::ptrdiff_t j = j_lo; j < j_hi; ++j) dst[j] = src[f * (j - j_lo)];
             std::fill(dst + j_hi, dst + slots, 0.0f);
         }
-        o = chunk;
-        // Eight outputs per pass: two vectors share each tap's weight and offsets.
-        for (; o + 8 <= chunk_end; o += 8) {
+        // Two vectors share each tap's weight and offsets.
+        for (o = chunk; o < chunk_end; o += 8) {
             const float* p0 = phases.data() + (o - chunk + reach);
             const float* p1 = p0 + 4;
             Lanes a0 = splat(hc[0]) * load(p0), a1{}, a2{}, a3{};
@@ -123,20 +123,6 @@ void Decimator::run(const float* x, std::ptrdiff_t x_base, std::ptrdiff_t n, std
             const Lanes acc = (a0 + a1) + (a2 + a3), bcc = (b0 + b1) + (b2 + b3);
             for (int l = 0; l < 4; ++l) out[o - o_begin + l] = acc[l];
             for (int l = 0; l < 4; ++l) out[o - o_begin + 4 + l] = bcc[l];
-        }
-        for (; o < chunk_end; o += 4) {
-            const float* p0 = phases.data() + (o - chunk + reach);
-            Lanes a0 = splat(hc[0]) * load(p0), a1{}, a2{}, a3{};
-            int k = 1;
-            for (; k + 3 <= half; k += 4) {
-                a0 += splat(hc[k]) * (load(p0 + off[k]) + load(p0 + off[-k]));
-                a1 += splat(hc[k + 1]) * (load(p0 + off[k + 1]) + load(p0 + off[-k - 1]));
-                a2 += splat(hc[k + 2]) * (load(p0 + off[k + 2]) + load(p0 + off[-k - 2]));
-                a3 += splat(hc[k + 3]) * (load(p0 + off[k + 3]) + load(p0 + off[-k - 3]));
-            }
-            for (; k <= half; ++k) a0 += splat(hc[k]) * (load(p0 + off[k]) + load(p0 + off[-k]));
-            const Lanes acc = (a0 + a1) + (a2 + a3);
-            for (int l = 0; l < 4; ++l) out[o - o_begin + l] = acc[l];
         }
     }
     for (; o < interior_end; ++o) {

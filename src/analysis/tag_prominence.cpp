@@ -46,19 +46,13 @@ std::vector<std::optional<double>> local_contrast(const std::vector<std::optiona
     return out;
 }
 
-// x[i] minus x[i - 1]; missing for the first vowel or when either is missing.
-std::vector<std::optional<double>> previous_contrast(const std::vector<std::optional<double>>& x) {
+// x[i] minus x[i + step] (step +1: the next vowel, -1: the previous one); missing where that vowel
+// does not exist or either value is missing.
+std::vector<std::optional<double>> step_contrast(const std::vector<std::optional<double>>& x, std::ptrdiff_t step) {
     std::vector<std::optional<double>> out(x.size());
-    for (std::size_t i = 1; i < x.size(); ++i)
-        if (x[i] && x[i - 1]) out[i] = *x[i] - *x[i - 1];
-    return out;
-}
-
-// x[i] minus x[i + 1]; missing for the last vowel or when either is missing.
-std::vector<std::optional<double>> next_contrast(const std::vector<std::optional<double>>& x) {
-    std::vector<std::optional<double>> out(x.size());
-    for (std::size_t i = 0; i + 1 < x.size(); ++i)
-        if (x[i] && x[i + 1]) out[i] = *x[i] - *x[i + 1];
+    const auto n = static_cast<std::ptrdiff_t>(x.size());
+    for (std::ptrdiff_t i = 0; i < n; ++i)
+        if (i + step >= 0 && i + step < n && x[i] && x[i + step]) out[i] = *x[i] - *x[i + step];
     return out;
 }
 
@@ -90,11 +84,11 @@ void tag_prominence_combined(std::vector<Vowel>& vs, const ProminenceParams& p) 
     const std::vector<double> zi = robust_z(local_contrast(peak, p.context_vowels));
     const std::vector<double> zm = robust_z(mean);
     const std::vector<double> zb = robust_z(local_contrast(broadband, p.broadband_context_vowels));
-    const std::vector<double> zn = robust_z(next_contrast(mean));
+    const std::vector<double> zn = robust_z(step_contrast(mean, +1));
     const std::vector<double> zd = robust_z(local_contrast(dur, p.context_vowels));
     const std::vector<double> zp = robust_z(local_contrast(pitch, p.pitch_context_vowels));
     const std::vector<double> zh = robust_z(hnr);
-    const std::vector<double> zq = robust_z(previous_contrast(broadband));
+    const std::vector<double> zq = robust_z(step_contrast(broadband, -1));
     const double wsum = p.intensity_weight + p.intensity_mean_weight + p.broadband_weight + p.next_contrast_weight +
                         p.duration_weight + p.pitch_weight + p.voice_weight;
     const double stress_wsum = wsum + p.previous_contrast_weight;

@@ -9,6 +9,7 @@ add_library(promanim_core STATIC
   analysis/rms_envelope.cpp
   analysis/analyse_speech.cpp
   analysis/dsp.cpp
+  analysis/lane_fft.cpp
   analysis/vowel_filter.cpp
   analysis/intensity.cpp
   analysis/track_pitch.cpp
@@ -58,7 +59,7 @@ target_link_libraries(promanim_core
 # the figures. Debug builds keep their -O0.
 if(NOT CMAKE_BUILD_TYPE STREQUAL "Debug")
   set_source_files_properties(
-    analysis/rms_envelope.cpp analysis/dsp.cpp analysis/vowel_filter.cpp analysis/intensity.cpp
+    analysis/rms_envelope.cpp analysis/dsp.cpp analysis/lane_fft.cpp analysis/vowel_filter.cpp analysis/intensity.cpp
     analysis/track_pitch.cpp analysis/tag_vowels.cpp analysis/voice_quality.cpp analysis/formants.cpp
     analysis/analyse_speech.cpp
     PROPERTIES COMPILE_OPTIONS -O3)

@@ -10,8 +10,10 @@
 #include <sstream>
 
 #include <nlohmann/json.hpp>
+#include <unsupported/Eigen/FFT>
 
 #include "analysis/analysis_internal.hpp"
+#include "analysis/lane_fft.hpp"
 #include "promanim/analysis.hpp"
 #include "test_support.hpp"
 
@@ -117,6 +119,47 @@ TEST_CASE("the streamed vowel-band intensity is the whole-file computation to th
         for (std::size_t f = 0; f < whole.values.size(); ++f) differing += whole.values[f] != s.intensity_db.values[f];
         CHECK(differing == 0);
         CHECK(s.vowels.size() > 50);
+    }
+}
+
+TEST_CASE("LaneFft gives each lane Eigen's FFT bits: autocorrelation and filtering", "[analysis]") {
+    // The pitch tracker and the vowel band filter rely on four transforms in vector lanes being the
+    // very bits of Eigen::FFT<float> on each signal alone; signals of different lengths per slot.
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    for (std::size_t nfft : {std::size_t{512}, std::size_t{4096}}) {
+        Eigen::FFT<float> fft;
+        std::vector<float> hp(nfft, 0.0f);
+        for (std::size_t i = 0; i < nfft / 8; ++i) hp[i] = u(rng);
+        std::vector<std::complex<float>> H;
+        fft.fwd(H, hp);
+        std::vector<std::complex<float>> half(H.begin(), H.begin() + static_cast<std::ptrdiff_t>(nfft / 2 + 1));
+        for (int mode = 0; mode < 2; ++mode) {
+            analysis::LaneFft lanes(nfft);
+            std::vector<std::vector<float>> signals;
+            for (int s = 0; s < analysis::LaneFft::kSlots; ++s) {
+                std::vector<float> v(nfft / 2 + static_cast<std::size_t>(s) * 7);
+                for (float& x : v) x = u(rng);
+                lanes.set(s, v.data(), v.size());
+                signals.push_back(v);
+            }
+            lanes.forward();
+            if (mode == 0) lanes.square_magnitudes();
+            else lanes.multiply(half);
+            lanes.inverse();
+            for (int s = 0; s < analysis::LaneFft::kSlots; ++s) {
+                std::vector<float> padded(nfft, 0.0f), y;
+                std::copy(signals[s].begin(), signals[s].end(), padded.begin());
+                std::vector<std::complex<float>> X;
+                fft.fwd(X, padded);
+                for (std::size_t k = 0; k < X.size(); ++k) X[k] = mode == 0 ? std::complex<float>(std::norm(X[k]), 0.0f) : X[k] * H[k];
+                fft.inv(y, X);
+                std::size_t differing = 0;
+                for (std::size_t i = 0; i < nfft; ++i) differing += y[i] != lanes.at(s, i);
+                INFO("nfft " << nfft << " mode " << mode << " slot " << s);
+                CHECK(differing == 0);
+            }
+        }
     }
 }
 

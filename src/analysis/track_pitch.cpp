@@ -9,7 +9,7 @@
 //    voiced_unvoiced_cost across a voicing change picks one candidate per frame.
 // The signal is first decimated to ~analysis_rate_hz (8 kHz: a 600 Hz ceiling needs far less), which
 // keeps 60 minutes of speech at a few hundred milliseconds.
-// The autocorrelations are the hot loop of the whole stage: they go through BatchAutocorrelation, four
+// The autocorrelations are the hot loop of the whole stage: they go through LaneFft (lane_fft.hpp), four
 // frames at once in the lanes of a 4-float vector with exactly Eigen's kissfft arithmetic, and only
 // frames whose voiced candidates could win get one.
 #include <algorithm>
@@ -21,6 +21,7 @@
 #include <unsupported/Eigen/FFT>
 
 #include "analysis/analysis_internal.hpp"
+#include "analysis/lane_fft.hpp"
 
 namespace promanim::analysis {
 
@@ -35,139 +36,6 @@ struct Candidate {
 typedef float Lanes __attribute__((vector_size(16)));
 typedef double DoublePair __attribute__((vector_size(16)));
 
-// Autocorrelations of four frames at once, one per vector lane, through exactly the arithmetic of
-// Eigen's kissfft real transform of size nfft (the radix-4/2 stages, their twiddles, the real-signal
-// packing and the 1/nfft scale), so each lane is bit-identical to Eigen::FFT<float> fwd, |X|^2, inv
-// on that frame alone: four transforms for the price of about one.
-class BatchAutocorrelation {
-public:
-    static constexpr int kSlots = 4;
-
-    explicit BatchAutocorrelation(std::size_t nfft) : nfft_(nfft), half_(nfft / 2), in_(nfft / 2), tmp_(nfft / 2), out_(nfft / 2) {
-        const int ncfft = static_cast<int>(half_);
-        fwd_plan_.make_twiddles(ncfft, false);
-        fwd_plan_.factorize(ncfft);
-        inv_plan_.make_twiddles(ncfft, true);
-        inv_plan_.factorize(ncfft);
-        const int ncfft2 = ncfft / 2;
-        const float pi = std::acos(-1.0f);
-        for (int k = 1; k <= ncfft2; ++k)
-            real_tw_.push_back(std::exp(std::complex<float>(0.0f, -pi * (static_cast<float>(k) / static_cast<float>(ncfft) + 0.5f))));
-        clear();
-    }
-    void clear() { std::fill(in_.begin(), in_.end(), LaneComplex{}); }
-    // Signal of `slot` (after clear()), len <= nfft values, zero-padded to nfft.
-    void set(int slot, const float* v, std::size_t len) {
-        std::size_t i = 0;
-        for (; i + 2 <= len; i += 2) {
-            in_[i / 2].re[slot] = v[i];
-            in_[i / 2].im[slot] = v[i + 1];
-        }
-        if (i < len) in_[i / 2].re[slot] = v[i];
-    }
-    // Replaces the signals by their autocorrelations (circular, size nfft); read with at().
-    void run() {
-        // Forward: complex transform of the even/odd-packed signal, then kissfft's real recombination.
-        work(fwd_plan_, 0, out_.data(), in_.data(), 1);
-        LaneComplex* dst = out_.data();
-        const std::size_t ncfft = half_, ncfft2 = half_ / 2;
-        const LaneComplex dc{dst[0].re + dst[0].im, Lanes{}};
-        const LaneComplex nyquist{dst[0].re - dst[0].im, Lanes{}};
-        spec_.resize(ncfft + 1);
-        const Lanes h = splat(0.5f);
-        for (std::size_t k = 1; k <= ncfft2; ++k) {
-            const LaneComplex fpk = dst[k], fpnk = conj(dst[ncfft - k]);
-            const LaneComplex f1k = fpk + fpnk, f2k = fpk - fpnk;
-            const LaneComplex tw = f2k * real_tw_[k - 1];
-            spec_[k] = LaneComplex{(f1k.re + tw.re) * h, (f1k.im + tw.im) * h};
-            const LaneComplex d = conj(f1k - tw);
-            spec_[ncfft - k] = LaneComplex{d.re * h, d.im * h};
-        }
-        spec_[0] = dc;
-        spec_[ncfft] = nyquist;
-        // |X|^2 as std::norm does, as a complex with zero imaginary part.
-        for (auto& c : spec_) c = LaneComplex{c.re * c.re + c.im * c.im, Lanes{}};
-        // Inverse: kissfft's half-complex to real packing, then the inverse complex transform.
-        tmp_[0] = LaneComplex{spec_[0].re + spec_[ncfft].re, spec_[0].re - spec_[ncfft].re};
-        for (std::size_t k = 1; k <= ncfft / 2; ++k) {
-            const LaneComplex fk = spec_[k], fnkc = conj(spec_[ncfft - k]);
-            const LaneComplex fek = fk + fnkc, t = fk - fnkc;
-            const LaneComplex fok = t * std::conj(real_tw_[k - 1]);
-            tmp_[k] = fek + fok;
-            tmp_[ncfft - k] = conj(fek - fok);
-        }
-        work(inv_plan_, 0, out_.data(), tmp_.data(), 1);
-        const Lanes scale = splat(static_cast<float>(1.0 / static_cast<double>(nfft_)));
-        for (auto& c : out_) c = LaneComplex{c.re * scale, c.im * scale};
-    }
-    float at(int slot, std::size_t lag) const { return (lag % 2 == 0 ? out_[lag / 2].re : out_[lag / 2].im)[slot]; }
-
-private:
-    struct LaneComplex {
-        Lanes re{}, im{};
-        LaneComplex operator+(const LaneComplex& o) const { return {re + o.re, im + o.im}; }
-        LaneComplex operator-(const LaneComplex& o) const { return {re - o.re, im - o.im}; }
-        LaneComplex& operator+=(const LaneComplex& o) { re += o.re; im += o.im; return *this; }
-        // As std::complex<float> * std::complex<float> for finite values.
-        LaneComplex operator*(std::complex<float> w) const {
-            const Lanes c = splat(w.real()), d = splat(w.imag());
-            return {re * c - im * d, re * d + im * c};
-        }
-    };
-    using Plan = Eigen::internal::kiss_cpx_fft<float>;
-    static Lanes splat(float v) { return Lanes{v, v, v, v}; }
-    static LaneComplex conj(const LaneComplex& c) { return {c.re, -c.im}; }
-
-    // kiss_cpx_fft::work with its radix-2 and radix-4 butterflies (nfft is a power of two).
-    void work(const Plan& plan, std::size_t stage, LaneComplex* xout, const LaneComplex* xin, std::size_t fstride) {
-        const int p = plan.m_stageRadix[stage];
-        const int m = plan.m_stageRemainder[stage];
-        LaneComplex* const begin = xout;
-        LaneComplex* const end = xout + p * m;
-        if (m > 1) {
-            do {
-                work(plan, stage + 1, xout, xin, fstride * static_cast<std::size_t>(p));
-                xin += fstride;
-            } while ((xout += m) != end);
-        } else {
-            do {
-                *xout = *xin;
-                xin += fstride;
-            } while (++xout != end);
-        }
-        xout = begin;
-        const auto mm = static_cast<std::size_t>(m);
-        const std::vector<std::complex<float>>& tw = plan.m_twiddles;
-        if (p == 2) {
-            for (std::size_t k = 0; k < mm; ++k) {
-                const LaneComplex t = xout[mm + k] * tw[k * fstride];
-                xout[mm + k] = xout[k] - t;
-                xout[k] += t;
-            }
-        } else {  // p == 4
-            const Lanes sign = splat(plan.m_inverse ? -1.0f : 1.0f);
-            for (std::size_t k = 0; k < mm; ++k) {
-                const LaneComplex s0 = xout[k + mm] * tw[k * fstride];
-                const LaneComplex s1 = xout[k + 2 * mm] * tw[k * fstride * 2];
-                const LaneComplex s2 = xout[k + 3 * mm] * tw[k * fstride * 3];
-                const LaneComplex s5 = xout[k] - s1;
-                xout[k] += s1;
-                const LaneComplex s3 = s0 + s2;
-                const LaneComplex d = s0 - s2;
-                const LaneComplex s4{d.im * sign, -d.re * sign};
-                xout[k + 2 * mm] = xout[k] - s3;
-                xout[k] += s3;
-                xout[k + mm] = s5 + s4;
-                xout[k + 3 * mm] = s5 - s4;
-            }
-        }
-    }
-
-    std::size_t nfft_, half_;
-    Plan fwd_plan_, inv_plan_;
-    std::vector<std::complex<float>> real_tw_;
-    std::vector<LaneComplex> in_, tmp_, out_, spec_;
-};
 // Sum in four interleaved partial sums (two SSE registers), then the tail in order: a fixed order,
 // without one long chain of dependent additions over the whole file.
 double mean_of(const std::vector<float>& x) {
@@ -215,9 +83,14 @@ PitchTrack track_pitch(const std::vector<float>& x, double rate, const PitchPara
 
     // Lags min_lag - 1 .. max_lag + 1 are read below.
     const auto lags = static_cast<std::size_t>(max_lag + 2);
-    BatchAutocorrelation batch(nfft);
+    LaneFft batch(nfft);  // autocorrelations: forward, |X|^2, inverse, four frames at a time
+    auto autocorrelate = [&batch] {
+        batch.forward();
+        batch.square_magnitudes();
+        batch.inverse();
+    };
     batch.set(0, window.data(), window.size());
-    batch.run();
+    autocorrelate();
     std::vector<float> wac(lags);
     for (std::size_t lag = 0; lag < lags; ++lag) wac[lag] = batch.at(0, lag);
     const float wac0 = wac[0];
@@ -245,7 +118,7 @@ PitchTrack track_pitch(const std::vector<float>& x, double rate, const PitchPara
     // four at a time, then the Viterbi step per frame in order.
     constexpr std::size_t kChunk = 128;
     std::vector<float> seg(static_cast<std::size_t>(win_len));
-    std::vector<float> slot_ac(BatchAutocorrelation::kSlots * lags);
+    std::vector<float> slot_ac(LaneFft::kSlots * lags);
     std::vector<std::size_t> slot_frame;  // chunk-relative frame of each filled slot
     std::vector<Candidate> chunk_cands(kChunk * mc);
     std::vector<int> chunk_ncand(kChunk);
@@ -287,7 +160,7 @@ PitchTrack track_pitch(const std::vector<float>& x, double rate, const PitchPara
     };
     auto flush_batch = [&]() {
         if (slot_frame.empty()) return;
-        batch.run();
+        autocorrelate();
         for (std::size_t s = 0; s < slot_frame.size(); ++s) {
             float* ac = &slot_ac[s * lags];
             for (std::size_t lag = 0; lag < lags; ++lag) ac[lag] = batch.at(static_cast<int>(s), lag);
@@ -407,7 +280,7 @@ PitchTrack track_pitch(const std::vector<float>& x, double rate, const PitchPara
                 for (std::ptrdiff_t k = 0; k < win_len; ++k) seg[k] *= window[k];
                 batch.set(static_cast<int>(slot_frame.size()), seg.data(), seg.size());
                 slot_frame.push_back(i);
-                if (slot_frame.size() == BatchAutocorrelation::kSlots) flush_batch();
+                if (slot_frame.size() == LaneFft::kSlots) flush_batch();
             }
         }
         flush_batch();

@@ -67,7 +67,7 @@ void Decimator::run(const float* x, std::ptrdiff_t x_base, std::ptrdiff_t n, std
     constexpr std::ptrdiff_t kChunk = 4096;  // outputs per polyphase copy
     const std::ptrdiff_t reach = (half + f - 1) / f + 1;  // phase samples a tap reaches either side
     const std::ptrdiff_t stride = kChunk + 2 * reach;
-    std::vector<float> phases;
+    std::vector<float> phases(static_cast<std::size_t>(f * stride));
     // offset[k + half]: where tap k of output o lies in the copy, relative to o's slot in phase 0.
     std::vector<std::ptrdiff_t> offset(static_cast<std::size_t>(2 * half + 1));
     for (int k = -half; k <= half; ++k) {
@@ -84,7 +84,6 @@ void Decimator::run(const float* x, std::ptrdiff_t x_base, std::ptrdiff_t n, std
         const std::ptrdiff_t chunk_end = chunk + ((std::min(chunk + kChunk, interior_end) - chunk) / 8) * 8;
         // Phase r, slot j holds input sample f * (chunk - reach + j) + r; only the samples these
         // outputs' taps reach are read (all the caller has to provide), the other slots are never used.
-        phases.resize(static_cast<std::size_t>(f * stride));
         const std::ptrdiff_t slots = chunk_end - chunk + 2 * reach;
         const std::ptrdiff_t lo = chunk * f - half, hi = (chunk_end - 1) * f + half;
         for (std::ptrdiff_t r = 0; r < f; ++r) {

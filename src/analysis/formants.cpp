@@ -3,9 +3,10 @@
 //    the vowel's peak and 10 ms either side (clamped into the vowel), each a Hann window of
 //    window_ms after first-order pre-emphasis (coefficient exp(-2 pi preemphasis_hz / rate));
 //  - autocorrelation method + Levinson-Durbin recursion, order lpc_order (2 + rate in kHz);
-//  - formants are the roots of A(z) with positive imaginary part (eigenvalues of the companion
-//    matrix: Eigen's real Schur form of it), frequency arg(z) rate / 2 pi and bandwidth -ln|z| rate / pi; resonances wider
-//    than max_bandwidth_hz or below min_f1_hz are dropped; F1, F2 = the two lowest left;
+//  - formants are the roots of A(z) with positive imaginary part (polynomial_roots: Laguerre's method,
+//    the companion matrix's eigenvalues as the fallback), frequency arg(z) rate / 2 pi and bandwidth
+//    -ln|z| rate / pi; resonances wider than max_bandwidth_hz or below min_f1_hz are dropped; F1, F2 =
+//    the two lowest left;
 //  - the vowel's F1/F2 is the median over the frames that gave both (empty when none did).
 // vowel_class maps F1/F2 to five mouth shapes with the boundaries documented in docs/analysis.md.
 #include <algorithm>
@@ -145,9 +146,10 @@ bool laguerre(const std::complex<double>* c, int m, std::complex<double>& x) {
 }
 }  // namespace
 
-// Laguerre with deflation, each root then polished on the undeflated polynomial: about a tenth of the
-// cost of the companion matrix's Schur form (which took 0.34 s of the analysis of an hour of speech),
-// with the same roots to rounding; the Schur form remains the fallback when an iteration fails.
+// Laguerre with deflation, each root then polished on the undeflated polynomial: under a third of the
+// instructions of Eigen's EigenSolver on the companion matrix (which took 0.46 s of the analysis of an
+// hour of speech), with the same roots to rounding; the Schur form remains the fallback when an
+// iteration fails.
 std::vector<std::complex<double>> polynomial_roots(const std::vector<double>& a) {
     std::vector<std::complex<double>> roots;
     const int m = static_cast<int>(a.size()) - 1;

@@ -17,6 +17,7 @@
 #include <complex>
 #include <limits>
 #include <numbers>
+#include <utility>
 
 #include <unsupported/Eigen/FFT>
 
@@ -37,27 +38,38 @@ typedef float Lanes __attribute__((vector_size(16)));
 typedef double DoublePair __attribute__((vector_size(16)));
 
 // Sum in four interleaved partial sums (two SSE registers), then the tail in order: a fixed order,
-// without one long chain of dependent additions over the whole file.
-double mean_of(const std::vector<float>& x) {
+// without one long chain of dependent additions.
+double mean_of(const float* x, std::size_t n) {
     DoublePair s01{}, s23{};
     std::size_t i = 0;
-    for (; i + 4 <= x.size(); i += 4) {
+    for (; i + 4 <= n; i += 4) {
         s01 += DoublePair{x[i], x[i + 1]};
         s23 += DoublePair{x[i + 2], x[i + 3]};
     }
     double sum = (s01[0] + s01[1]) + (s23[0] + s23[1]);
-    for (; i < x.size(); ++i) sum += x[i];
-    return sum / static_cast<double>(x.size());
+    for (; i < n; ++i) sum += x[i];
+    return sum / static_cast<double>(n);
 }
 
-// max |x - mean|; a maximum is exact in any order, so four running maxima break the dependency chain.
-double peak_deviation(const std::vector<float>& x, double mean) {
-    double m[4] = {0.0, 0.0, 0.0, 0.0};
+// Smallest and largest of x[0..n), n >= 1, with four running minima and maxima (exact in any order).
+std::pair<float, float> extremes(const float* x, std::size_t n) {
+    Lanes lo4 = Lanes{x[0], x[0], x[0], x[0]}, hi4 = lo4;
     std::size_t i = 0;
-    for (; i + 4 <= x.size(); i += 4)
-        for (std::size_t l = 0; l < 4; ++l) m[l] = std::max(m[l], std::abs(x[i + l] - mean));
-    for (; i < x.size(); ++i) m[0] = std::max(m[0], std::abs(x[i] - mean));
-    return std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));
+    for (; i + 4 <= n; i += 4) {
+        const Lanes v{x[i], x[i + 1], x[i + 2], x[i + 3]};
+        hi4 = v > hi4 ? v : hi4;
+        lo4 = v < lo4 ? v : lo4;
+    }
+    float lo = std::min(std::min(lo4[0], lo4[1]), std::min(lo4[2], lo4[3]));
+    float hi = std::max(std::max(hi4[0], hi4[1]), std::max(hi4[2], hi4[3]));
+    for (; i < n; ++i) lo = std::min(lo, x[i]), hi = std::max(hi, x[i]);
+    return {lo, hi};
+}
+
+// max |x - mean|: subtracting and rounding are monotonic, so it is at the smallest or largest x.
+double peak_deviation(const float* x, std::size_t n, double mean) {
+    const auto [lo, hi] = extremes(x, n);
+    return std::max(std::abs(static_cast<double>(lo) - mean), std::abs(static_cast<double>(hi) - mean));
 }
 }  // namespace
 
@@ -95,8 +107,8 @@ PitchTrack track_pitch(const std::vector<float>& x, double rate, const PitchPara
     for (std::size_t lag = 0; lag < lags; ++lag) wac[lag] = batch.at(0, lag);
     const float wac0 = wac[0];
 
-    const double mean_all = mean_of(x);
-    const double global_peak = peak_deviation(x, mean_all);
+    const double mean_all = mean_of(x.data(), x.size());
+    const double global_peak = peak_deviation(x.data(), x.size(), mean_all);
 
     const int max_cand = std::max(2, p.max_candidates);
     const auto mc = static_cast<std::size_t>(max_cand);
@@ -118,7 +130,7 @@ PitchTrack track_pitch(const std::vector<float>& x, double rate, const PitchPara
     // four at a time, then the Viterbi step per frame in order.
     constexpr std::size_t kChunk = 128;
     std::vector<float> seg(static_cast<std::size_t>(win_len));
-    std::vector<float> slot_ac(LaneFft::kSlots * lags);
+    std::vector<float> slot_ac(lags);  // one slot's autocorrelation at a time
     std::vector<std::size_t> slot_frame;  // chunk-relative frame of each filled slot
     std::vector<Candidate> chunk_cands(kChunk * mc);
     std::vector<int> chunk_ncand(kChunk);
@@ -162,10 +174,9 @@ PitchTrack track_pitch(const std::vector<float>& x, double rate, const PitchPara
         if (slot_frame.empty()) return;
         autocorrelate();
         for (std::size_t s = 0; s < slot_frame.size(); ++s) {
-            float* ac = &slot_ac[s * lags];
-            for (std::size_t lag = 0; lag < lags; ++lag) ac[lag] = batch.at(static_cast<int>(s), lag);
+            for (std::size_t lag = 0; lag < lags; ++lag) slot_ac[lag] = batch.at(static_cast<int>(s), lag);
             const std::size_t i = slot_frame[s];
-            find_candidates(ac, &chunk_cands[i * mc], chunk_ncand[i]);
+            find_candidates(slot_ac.data(), &chunk_cands[i * mc], chunk_ncand[i]);
         }
         slot_frame.clear();
         batch.clear();
@@ -246,31 +257,13 @@ PitchTrack track_pitch(const std::vector<float>& x, double rate, const PitchPara
                     seg[k] = (j >= 0 && j < n) ? x[j] : 0.0f;
                 }
             }
-            // The mean in four interleaved partial sums, and the peak from the segment's extremes:
-            // one long chain of dependent additions and one of maxima were most of this loop's time.
-            // Rounding to float is monotonic, so max |float(s - mean)| is at the largest or smallest s.
-            DoublePair sum01{}, sum23{};  // two SSE registers (a 32-byte vector would live in memory)
-            Lanes hi4 = Lanes{seg[0], seg[0], seg[0], seg[0]}, lo4 = hi4;
-            std::ptrdiff_t t = 0;
-            for (; t + 4 <= win_len; t += 4) {
-                const Lanes v{seg[t], seg[t + 1], seg[t + 2], seg[t + 3]};
-                sum01 += DoublePair{v[0], v[1]};
-                sum23 += DoublePair{v[2], v[3]};
-                hi4 = v > hi4 ? v : hi4;
-                lo4 = v < lo4 ? v : lo4;
-            }
-            double mean = (sum01[0] + sum01[1]) + (sum23[0] + sum23[1]);
-            float hi = std::max(std::max(hi4[0], hi4[1]), std::max(hi4[2], hi4[3]));
-            float lo = std::min(std::min(lo4[0], lo4[1]), std::min(lo4[2], lo4[3]));
-            for (; t < win_len; ++t) {
-                mean += seg[t];
-                hi = std::max(hi, seg[t]);
-                lo = std::min(lo, seg[t]);
-            }
-            mean /= static_cast<double>(win_len);
-            for (std::ptrdiff_t q = 0; q < win_len; ++q) seg[q] = static_cast<float>(seg[q] - mean);
-            const double local_peak = std::max(std::abs(static_cast<double>(static_cast<float>(hi - mean))),
-                                               std::abs(static_cast<double>(static_cast<float>(lo - mean))));
+            // The peak of the mean-removed segment, which is stored as float: rounding to float is
+            // monotonic too, so it is at the segment's extremes.
+            const double mean = mean_of(seg.data(), seg.size());
+            const auto [lo, hi] = extremes(seg.data(), seg.size());
+            for (float& v : seg) v = static_cast<float>(v - mean);
+            const double local_peak = std::max(std::abs(static_cast<double>(static_cast<float>(lo - mean))),
+                                               std::abs(static_cast<double>(static_cast<float>(hi - mean))));
             Candidate* c = &chunk_cands[i * mc];
             const double rel = global_peak > 0.0 ? local_peak / global_peak : 0.0;
             c[0] = Candidate{0.0f, 0.0f, static_cast<float>(p.voicing_threshold + std::max(0.0, 2.0 - rel / unvoiced_scale))};

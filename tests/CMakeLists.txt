@@ -32,7 +32,7 @@ add_dependencies(promanim_tests promanim promanim-make-rig)
 catch_discover_tests(promanim_tests
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
   EXTRA_ARGS --warn NoTests
-  PROPERTIES TIMEOUT 300)
+  PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 
 # The review page (--report) in a real browser: Debian chromium driven by playwright-core from
 # package-lock.json. Skipped (77) when node, chromium or node_modules/playwright-core is missing.

@@ -315,11 +315,9 @@ TEST_CASE("grouping: pauses split tone units and locution groups", "[analysis]")
 // The dev corpus: writes candidate JSONs (to $PROMANIM_CORPUS_OUT when set, for scripts/score_corpus.sh)
 // and asserts the floors measured when the defaults were chosen (docs/analysis.md).
 TEST_CASE("dev corpus scores (score.py) and F0 against Praat", "[analysis][corpus]") {
+    PROMANIM_REQUIRE_SHARED();
+    PROMANIM_REQUIRE_TOOL("python3");
     const auto shared = test::shared_dir();
-    if (!shared || !std::filesystem::exists(*shared / "corpus-dev" / "score.py")) {
-        WARN("../shared/corpus-dev absent: corpus test skipped");
-        return;
-    }
     const auto corpus = *shared / "corpus-dev";
     test::TempDir tmp("analysis-corpus");
     std::filesystem::path out = tmp.path();
@@ -360,10 +358,6 @@ TEST_CASE("dev corpus scores (score.py) and F0 against Praat", "[analysis][corpu
         CHECK(gross <= 0.03);
     }
 
-    if (!test::program_available("python3")) {
-        WARN("python3 absent: score.py skipped");
-        return;
-    }
     const auto score_json = tmp / "score.json";
     const auto r = test::run_program({"python3", (corpus / "score.py").string(), out.string(), corpus.string(), "--json", score_json.string()});
     REQUIRE(r.exit_code == 0);
@@ -563,10 +557,7 @@ TEST_CASE("combined promoter: a vowel louder than the next one is promoted by ne
 }
 
 TEST_CASE("same audio at other rates and bit depths gives the same vowels", "[analysis]") {
-    if (!test::program_available("sox")) {
-        WARN("sox absent: rate/bit-depth test skipped");
-        return;
-    }
+    PROMANIM_REQUIRE_TOOL("sox");
     test::TempDir tmp("analysis-rates");
     const auto src = tmp / "src.wav";
     test::write_wav_pcm16(src, three_vowels(150.0), kRate);
@@ -598,10 +589,7 @@ TEST_CASE("same audio at other rates and bit depths gives the same vowels", "[an
 }
 
 TEST_CASE("Praat as an oracle for pitch and intensity", "[analysis]") {
-    if (!test::program_available("praat")) {
-        WARN("praat absent: Praat oracle test skipped");
-        return;
-    }
+    PROMANIM_REQUIRE_TOOL("praat");
     test::TempDir tmp("analysis-praat");
     const auto wav = tmp / "x.wav";
     std::vector<float> x = three_vowels(140.0);

@@ -46,6 +46,7 @@ void expect_failure(const std::vector<std::string>& args, int code, const std::v
 }  // namespace
 
 TEST_CASE("the example animates and the output is validator-clean", "[cli]") {
+    PROMANIM_REQUIRE_TOOL("gltf-validator");
     test::TempDir dir("cli");
     const fs::path out = dir / "speech.glb";
     const test::CommandResult r = test::run_promanim(animate_args(test::example_speech(), out));
@@ -54,10 +55,7 @@ TEST_CASE("the example animates and the output is validator-clean", "[cli]") {
     CHECK_THAT(r.out, Catch::Contains("wrote"));
     REQUIRE(fs::exists(out));
     const auto report = test::validate_gltf(out);
-    if (!report) {
-        WARN("validator unavailable (run scripts/setup.sh)");
-        return;
-    }
+    REQUIRE(report);
     INFO(report->raw.substr(0, 2000));
     CHECK(report->errors == 0);
     CHECK(report->warnings == 0);
@@ -80,6 +78,7 @@ TEST_CASE("outputs are byte-identical for the same inputs and seed", "[cli]") {
 }
 
 TEST_CASE("gltf outputs: side-car and embedded buffers quiet and verbose", "[cli]") {
+    PROMANIM_REQUIRE_TOOL("gltf-validator");
     test::TempDir dir("formats");
     const fs::path audio = write_speechlike(dir / "a.wav");
     auto args = animate_args(audio, dir / "out.gltf");
@@ -96,11 +95,11 @@ TEST_CASE("gltf outputs: side-car and embedded buffers quiet and verbose", "[cli
     CHECK_FALSE(fs::exists(dir / "embedded.bin"));
     CHECK_THAT(verbose.err, Catch::Contains("after reduction"));
     for (const char* name : {"out.gltf", "embedded.gltf"}) {
-        if (const auto report = test::validate_gltf(dir / name)) {
-            INFO(name << ": " << report->raw.substr(0, 2000));
-            CHECK(report->errors == 0);
-            CHECK(report->warnings == 0);
-        }
+        const auto report = test::validate_gltf(dir / name);
+        REQUIRE(report);
+        INFO(name << ": " << report->raw.substr(0, 2000));
+        CHECK(report->errors == 0);
+        CHECK(report->warnings == 0);
     }
 }
 

@@ -8,6 +8,7 @@
 
 #include "promanim/audio.hpp"
 #include "promanim/error.hpp"
+#include "test_support.hpp"
 
 #include <unistd.h>
 
@@ -59,11 +60,6 @@ private:
     static inline int counter_ = 0;
 };
 
-bool have_sox() {
-    static const bool found = std::system("sox --version >/dev/null 2>&1") == 0;
-    return found;
-}
-
 // Runs `sox -D -n <args_before_output> 'OUT' <effects>`: a synthetic signal written to OUT. All
 // arguments are fixed strings from this file; OUT lives in the TempDir, whose name has no quote.
 void sox_synth(const std::string& out_options, const fs::path& out, const std::string& effects) {
@@ -74,13 +70,7 @@ void sox_synth(const std::string& out_options, const fs::path& out, const std::s
     REQUIRE(fs::file_size(out) > 0);
 }
 
-#define SKIP_WITHOUT_SOX()                                                       \
-    do {                                                                         \
-        if (!have_sox()) {                                                       \
-            WARN("sox is not on PATH: skipping the sox-generated audio checks"); \
-            return;                                                              \
-        }                                                                        \
-    } while (false)
+#define SKIP_WITHOUT_SOX() PROMANIM_REQUIRE_TOOL("sox")
 
 // ---- Hand-made WAV files --------------------------------------------------------------------
 
@@ -285,8 +275,7 @@ TEST_CASE("decode: MP3 (libsndfile >= 1.1 reads MPEG Layer III)", "[decode]") {
     const std::string cmd = "sox -D -n -r 44100 -c 1 '" + file.string() +
                             "' synth 1 sine 1000 vol 0.5 2>/dev/null";
     if (std::system(cmd.c_str()) != 0) {
-        WARN("this sox cannot write MP3 (libsox-fmt-mp3 missing): skipping");
-        return;
+        PROMANIM_SKIP(::promanim::test::Absent::tool, "libsox-fmt-mp3", "this sox cannot write MP3 (run scripts/setup.sh)");
     }
     const Audio a = promanim::decode_audio(file, DecodeParams{});
     CHECK(a.source.format.find("MPEG") != std::string::npos);

@@ -89,7 +89,7 @@ std::vector<std::uint8_t> view_bytes(const RigDocument& doc, std::size_t v) {
 
 std::set<std::string> validator_issues(const fs::path& file) {
     const auto report = test::validate_gltf(file);
-    if (!report) return {};
+    REQUIRE(report);
     return {report->codes_and_pointers.begin(), report->codes_and_pointers.end()};
 }
 
@@ -175,10 +175,7 @@ void check_round_trip(const fs::path& rig_path, const std::string& extension, Bu
     // The validator reports nothing for the output that it did not report for the input, and nothing
     // inside the added animation.
     const auto report = test::validate_gltf(out);
-    if (!report) {
-        WARN("node or gltf-validator missing: validator check skipped (run scripts/setup.sh)");
-        return;
-    }
+    REQUIRE(report);  // the test cases require the tool before they start
     const std::set<std::string> before = validator_issues(rig_path);
     for (const std::string& issue : report->codes_and_pointers) {
         INFO("validator: " << issue);
@@ -190,10 +187,12 @@ void check_round_trip(const fs::path& rig_path, const std::string& extension, Bu
 }  // namespace
 
 TEST_CASE("every rig round-trips through GLB with everything preserved", "[gltf]") {
+    PROMANIM_REQUIRE_TOOL("gltf-validator");
     for (const fs::path& rig : all_rigs()) check_round_trip(rig, ".glb", BufferStorage::Sidecar);
 }
 
 TEST_CASE("rigs round-trip to .gltf with embedded and side-car buffers", "[gltf]") {
+    PROMANIM_REQUIRE_TOOL("gltf-validator");
     for (const fs::path& rig : all_rigs()) {
         check_round_trip(rig, ".gltf", BufferStorage::Embedded);
         check_round_trip(rig, ".gltf", BufferStorage::Sidecar);
@@ -201,6 +200,7 @@ TEST_CASE("rigs round-trip to .gltf with embedded and side-car buffers", "[gltf]
 }
 
 TEST_CASE("the bundled rig has the skeleton morph targets and clips the profile relies on", "[gltf]") {
+    PROMANIM_REQUIRE_TOOL("gltf-validator");
     const RigDocument doc = read_rig(test::bundled_rig(), RigLimits{});
     const Rig& rig = doc.rig();
     for (const char* joint : {"Hips", "Spine", "Chest", "Neck", "Head", "Jaw", "Eye_L", "Eye_R", "Shoulder_L",
@@ -228,11 +228,10 @@ TEST_CASE("the bundled rig has the skeleton morph targets and clips the profile 
         CHECK_FALSE(c.unavailable_reason.has_value());
     }
     const auto report = test::validate_gltf(test::bundled_rig());
-    if (report) {
-        INFO(report->raw);
-        CHECK(report->errors == 0);
-        CHECK(report->warnings == 0);
-    }
+    REQUIRE(report);
+    INFO(report->raw);
+    CHECK(report->errors == 0);
+    CHECK(report->warnings == 0);
 }
 
 TEST_CASE("the bundled rig is reproducible from its generator", "[gltf]") {
@@ -244,11 +243,8 @@ TEST_CASE("the bundled rig is reproducible from its generator", "[gltf]") {
 }
 
 TEST_CASE("third-party rigs are read with their conventions", "[gltf]") {
+    PROMANIM_REQUIRE_SHARED();
     const auto shared = test::shared_dir();
-    if (!shared) {
-        WARN("../shared is absent: third-party rig checks skipped");
-        return;
-    }
     const Rig robot = read_rig(*shared / "rigs" / "RobotExpressive.glb", RigLimits{}).rig();
     CHECK(robot.find_clip("Yes") >= 0);
     CHECK(robot.morph_target_users("Surprised").size() == 1);

@@ -1,3 +1,42 @@
-// Catch2's runner for every stage's tests (one test file per stage, tagged by stage).
-#define CATCH_CONFIG_MAIN
+// Catch2's runner for every stage's tests (one test file per stage, tagged by stage), with the one thing
+// Catch2 2.13 lacks: a test case can report itself *skipped*. A skipped test case exits with
+// test::skip_exit_code, which tests/CMakeLists.txt gives CTest as SKIP_RETURN_CODE, so a missing tool
+// or missing ../shared shows as "Skipped" in ctest, never as "Passed".
+#define CATCH_CONFIG_RUNNER
+#define CATCH_CONFIG_EXTERNAL_INTERFACES
 #include <catch2/catch.hpp>
+
+#include <cstdio>
+
+#include "test_support.hpp"
+
+namespace {
+
+// Counts the assertions of the running test case, so a skip that comes after an assertion (which
+// would report a half-run test as skipped) fails the test instead.
+struct SkipGuard : Catch::TestEventListenerBase {
+    using TestEventListenerBase::TestEventListenerBase;
+    void testCaseStarting(Catch::TestCaseInfo const& info) override {
+        promanim::test::detail::begin_test_case(info.name);
+    }
+    bool assertionEnded(Catch::AssertionStats const& stats) override {
+        (void)stats;
+        promanim::test::detail::count_assertion();
+        return true;
+    }
+};
+CATCH_REGISTER_LISTENER(SkipGuard)
+
+}  // namespace
+
+int main(int argc, char* argv[]) {
+    const int result = Catch::Session().run(argc, argv);
+    if (result != 0) return result;
+    // Every test case that ran was skipped (the normal case under CTest, which runs one per process):
+    // report the skip. A run of many cases where only some skipped passes, and lists them.
+    const auto& counts = promanim::test::detail::skip_counts();
+    if (counts.cases_run > 0 && counts.cases_skipped == counts.cases_run) return promanim::test::skip_exit_code;
+    if (counts.cases_skipped > 0)
+        std::printf("%d of %d test cases were skipped (see SKIPPED lines above)\n", counts.cases_skipped, counts.cases_run);
+    return 0;
+}

@@ -262,11 +262,8 @@ TEST_CASE("face: VRM 1.0 expressions aa ih ou ee oh, blinkLeft/Right, look*", "[
 }
 
 TEST_CASE("face: VRM 0.x presets a i u e o and blink, weights on 0-100 (Godette)", "[rigmap]") {
+    PROMANIM_REQUIRE_SHARED();
     const auto shared = test::shared_dir();
-    if (!shared) {
-        WARN("../shared is absent: the VRM 0.x rig is not tested");
-        return;
-    }
     const RigDocument doc = read_rig(*shared / "rigs" / "Godette_vrm_v4.vrm", RigLimits{});
     const VrmInfo vrm = read_vrm_info(doc);
     REQUIRE(vrm.version == 0);
@@ -312,11 +309,8 @@ TEST_CASE("face fallbacks: jaw joint rotation, eyelid joints, nothing with a not
 }
 
 TEST_CASE("the profiles in tests/profiles load and fit their shared rigs", "[rigmap]") {
+    PROMANIM_REQUIRE_SHARED();
     const auto shared = test::shared_dir();
-    if (!shared) {
-        WARN("../shared is absent: tests/profiles are not checked");
-        return;
-    }
     for (const auto& [profile, rig] : {std::pair{"RobotExpressive.json", "RobotExpressive.glb"},
                                        {"RobotExpressive_meshopt.json", "RobotExpressive_meshopt.glb"},
                                        {"Godette_vrm_v4.json", "Godette_vrm_v4.vrm"},
@@ -329,6 +323,7 @@ TEST_CASE("the profiles in tests/profiles load and fit their shared rigs", "[rig
 }
 
 TEST_CASE("init-profile then the main command works on every shared rig and the bundled one", "[rigmap][slow]") {
+    PROMANIM_REQUIRE_TOOL("gltf-validator");
     std::vector<std::pair<fs::path, bool>> rigs{{test::bundled_rig(), true}};  // rig, should visibly move
     if (const auto shared = test::shared_dir()) {
         rigs.emplace_back(*shared / "rigs" / "RobotExpressive.glb", true);
@@ -362,10 +357,8 @@ TEST_CASE("init-profile then the main command works on every shared rig and the 
         }
         const auto before = test::validate_gltf(rig);
         const auto after = test::validate_gltf(out);
-        if (!before || !after) {
-            WARN("glTF validator unavailable");
-            continue;
-        }
+        REQUIRE(before);
+        REQUIRE(after);
         // The output adds no validator issue to those of its input (test_gltf.cpp's rule).
         const std::set<std::string> known(before->codes_and_pointers.begin(), before->codes_and_pointers.end());
         for (const std::string& issue : after->codes_and_pointers) {

@@ -7,15 +7,64 @@
 
 #include <atomic>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
 
+#include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
 extern char** environ;
 
 namespace promanim::test {
+
+namespace detail {
+namespace {
+SkipCounts counts;
+std::string current_case;
+int assertions_in_case = 0;
+bool skipped_current = false;
+}  // namespace
+
+void begin_test_case(const std::string& name) {
+    ++counts.cases_run;
+    current_case = name;
+    assertions_in_case = 0;
+    skipped_current = false;
+}
+void count_assertion() { ++assertions_in_case; }
+const SkipCounts& skip_counts() { return counts; }
+}  // namespace detail
+
+const char* absent_name(Absent kind) {
+    switch (kind) {
+        case Absent::shared_data: return "data";
+        case Absent::tool: return "tool";
+        case Absent::environment: return "environment";
+    }
+    return "?";
+}
+
+void note_skip(Absent kind, const std::string& what, const std::string& why) {
+    // A skip after assertions would report a half-run test as skipped: fail it instead.
+    if (detail::assertions_in_case > 0)
+        FAIL("test case \"" << detail::current_case << "\" skipped (" << what << ": " << why << ") after "
+                            << detail::assertions_in_case << " assertions: skips must come first");
+    if (!detail::skipped_current) {
+        detail::skipped_current = true;
+        ++detail::counts.cases_skipped;
+    }
+    std::printf("SKIPPED (%s: %s): %s [%s]\n", absent_name(kind), what.c_str(), why.c_str(),
+                detail::current_case.c_str());
+    std::fflush(stdout);
+}
+
+bool tool_available(const std::string& tool) {
+    if (tool == "gltf-validator")
+        return program_available("node") && std::filesystem::exists(source_dir() / "node_modules" / "gltf-validator");
+    return program_available(tool);
+}
 
 std::filesystem::path source_dir() { return PROMANIM_SOURCE_DIR; }
 

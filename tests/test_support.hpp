@@ -10,6 +10,52 @@
 
 namespace promanim::test {
 
+// ---- Skips ---------------------------------------------------------------------------------------
+// Catch2 2.13 has no skip. A test case that cannot run calls PROMANIM_SKIP (or one of the
+// require_* helpers below) before its first assertion: it prints "SKIPPED (kind: what): why" and
+// returns, and the runner exits with skip_exit_code, which CTest reports as skipped
+// (SKIP_RETURN_CODE). scripts/test.sh fails when any test skipped for a missing *tool*: the README's
+// test command installs them all. Missing ../shared data is the one allowed absence (a user's clone).
+inline constexpr int skip_exit_code = 77;
+enum class Absent {
+    shared_data,  // ../shared beside the checkout (third-party rigs, corpus): absent in users' clones
+    tool,         // a program the suite uses (sox, praat, the glTF validator, chromium): setup installs it
+    environment,  // a condition of the machine (not root, no mount permission, a sanitizer build)
+};
+const char* absent_name(Absent kind);
+// Records the skip for the running test case; fails it instead when an assertion already ran.
+void note_skip(Absent kind, const std::string& what, const std::string& why);
+#define PROMANIM_SKIP(kind, what, why)                         \
+    do {                                                       \
+        ::promanim::test::note_skip((kind), (what), (why));    \
+        return;                                                \
+    } while (false)
+
+// The tools the suite uses, by the names test.sh reports: "sox", "praat", "python3", "node",
+// "gltf-validator" (node + node_modules/gltf-validator), "chromium".
+bool tool_available(const std::string& tool);
+// Skips the running test case unless the tool is there / ../shared is there.
+#define PROMANIM_REQUIRE_TOOL(tool_name)                                                                   \
+    do {                                                                                                   \
+        if (!::promanim::test::tool_available(tool_name))                                                  \
+            PROMANIM_SKIP(::promanim::test::Absent::tool, (tool_name), "not installed (run scripts/setup.sh)"); \
+    } while (false)
+#define PROMANIM_REQUIRE_SHARED()                                                                        \
+    do {                                                                                                 \
+        if (!::promanim::test::shared_dir())                                                             \
+            PROMANIM_SKIP(::promanim::test::Absent::shared_data, "../shared", "absent beside the checkout"); \
+    } while (false)
+
+namespace detail {
+struct SkipCounts {
+    int cases_run = 0;
+    int cases_skipped = 0;
+};
+void begin_test_case(const std::string& name);
+void count_assertion();
+const SkipCounts& skip_counts();
+}  // namespace detail
+
 std::filesystem::path source_dir();
 // ../shared beside the checkout, or empty when absent (a user's clone): tests that need it skip.
 std::optional<std::filesystem::path> shared_dir();

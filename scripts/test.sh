@@ -4,16 +4,44 @@
 # (build-asan/), which is what CI runs.
 #   PROMANIM_SANITIZE=0 scripts/test.sh   only the normal build (about half the time)
 #   PROMANIM_SANITIZE=only scripts/test.sh   only the sanitizer build
+#
+# Skips are reported, never hidden: a test whose tool is missing reports "SKIPPED (tool: NAME)" and
+# CTest shows it as skipped. setup.sh installs every tool the suite uses, so here a tool skip is a
+# failure naming the tool. Missing ../shared data (a user's clone) and conditions of the machine
+# (not root, a sanitizer build) stay visible skips and are listed at the end.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 sanitize="${PROMANIM_SANITIZE:-1}"
+
+# Runs ctest in a build folder, then fails if any test skipped for a missing tool.
+run_suite() {
+  local build_dir="$1"
+  local status=0
+  ctest --test-dir "$build_dir" --output-on-failure -j "$(nproc)" || status=$?
+  local log="$build_dir/Testing/Temporary/LastTest.log"
+  if [[ -f "$log" ]]; then
+    local tools others
+    tools=$(grep -o 'SKIPPED (tool: [^)]*)' "$log" | sed 's/SKIPPED (tool: //; s/)$//' | sort -u | tr '\n' ' ' || true)
+    others=$(grep -o 'SKIPPED ([a-z]*: [^)]*).*\[.*\]' "$log" | grep -v '^SKIPPED (tool:' | sort -u || true)
+    if [[ -n "$others" ]]; then
+      echo "test: skipped for data or environment (allowed):"
+      echo "$others" | sed 's/^/  /'
+    fi
+    if [[ -n "$tools" ]]; then
+      echo "test: FAILED: tests skipped because these tools are missing: $tools(scripts/setup.sh installs them)" >&2
+      return 1
+    fi
+  fi
+  return "$status"
+}
+
 if [[ "$sanitize" != only ]]; then
   scripts/build.sh
-  ctest --test-dir build --output-on-failure -j "$(nproc)"
+  run_suite build
 fi
 if [[ "$sanitize" != 0 ]]; then
   echo "test: the same suite under AddressSanitizer + UBSan (build-asan/)"
   PROMANIM_BUILD_DIR=build-asan scripts/build.sh -DPROMANIM_SANITIZE=ON
-  ctest --test-dir build-asan --output-on-failure -j "$(nproc)"
+  run_suite build-asan
 fi

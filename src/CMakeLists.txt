@@ -4,6 +4,7 @@ add_library(promanim_core STATIC
   common/error.cpp
   common/random.cpp
   common/temp_files.cpp
+  common/test_hooks.cpp
   decode/decode_audio.cpp
   analysis/contour.cpp
   analysis/rms_envelope.cpp

@@ -16,10 +16,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <ctime>
 #include <limits>
 #include <thread>
 
@@ -134,6 +136,7 @@ bool run_as_root() { return ::geteuid() == 0; }
 }  // namespace
 
 TEST_CASE("bad audio inputs are refused or accepted as documented", "[bad-input]") {
+    PROMANIM_REQUIRE_TOOL("sox");  // the truncated FLAC and the MP3 named .wav rows
     test::TempDir dir("badaudio");
     const fs::path out = dir / "out.glb";
     auto refuse = [&](const std::string& label, const fs::path& audio, int code,
@@ -183,7 +186,7 @@ TEST_CASE("bad audio inputs are refused or accepted as documented", "[bad-input]
     refuse("audio over --max-audio-seconds", dir / "three_s.wav", 3, {"over the limit of 2.000 s"},
            {"--max-audio-seconds", "2"});
 
-    if (test::program_available("sox")) {
+    {
         test::run_program({"sox", "-n", "-r", "44100", "-c", "1", "-b", "16", (dir / "full.flac").string(), "synth",
                            "3", "sine", "300"});
         write_bytes(dir / "cut.flac", test::read_text(dir / "full.flac").substr(0, 30));
@@ -192,8 +195,6 @@ TEST_CASE("bad audio inputs are refused or accepted as documented", "[bad-input]
         write_bytes(dir / "half.flac", flac.substr(0, flac.size() / 2));
         // Cut inside a compressed frame the decoder loses sync: that is damage, not a short file.
         refuse("FLAC cut inside a frame", dir / "half.flac", 3, {"could not be read after frame", "damaged"});
-    } else {
-        WARN("sox missing: the truncated FLAC case is skipped (scripts/setup.sh installs it)");
     }
 
     // Accepted, as documented in docs/security.md.
@@ -227,7 +228,7 @@ TEST_CASE("bad audio inputs are refused or accepted as documented", "[bad-input]
     test::write_wav_pcm16(dir / "one.wav", {0.25f}, 16000);
     expect_accepted("one-sample audio", args_for(dir / "one.wav", kRig, kProfile, dir / "one.glb"), dir / "one.glb", "");
     // libsndfile recognises formats by their content, so an MP3 named .wav is read as the MP3 it is.
-    if (test::program_available("sox")) {
+    {
         test::run_program({"sox", "-n", "-r", "16000", "-c", "1", (dir / "speech.mp3").string(), "synth", "1", "sine",
                            "300"});
         if (fs::exists(dir / "speech.mp3") && fs::file_size(dir / "speech.mp3") > 0) {
@@ -235,7 +236,7 @@ TEST_CASE("bad audio inputs are refused or accepted as documented", "[bad-input]
             expect_accepted("MP3 named .wav", args_for(dir / "mp3.wav", kRig, kProfile, dir / "mp3.glb"),
                             dir / "mp3.glb", "");
         } else {
-            WARN("sox cannot write MP3 here (libsox-fmt-mp3): the MP3-named-.wav case is skipped");
+            FAIL("sox cannot write MP3 here: scripts/setup.sh installs libsox-fmt-all");
         }
     }
 }
@@ -244,7 +245,7 @@ TEST_CASE("10-hour audio is accepted with bounded memory", "[bad-input][long]") 
 #if defined(__SANITIZE_ADDRESS__)
     // ASan's shadow memory and redzones make RSS meaningless and the run several times slower; the
     // normal build checks this row.
-    WARN("AddressSanitizer build: the 10-hour row runs in the normal build only");
+    PROMANIM_SKIP(test::Absent::environment, "AddressSanitizer build", "the 10-hour row runs in the normal build only");
 #else
     test::TempDir dir("tenhours");
     write_sparse_silence(dir / "ten_hours.wav", 10 * 3600.0);
@@ -317,6 +318,28 @@ TEST_CASE("bad rigs are refused by the command with exit code 4", "[bad-input]")
     fs::create_directories(dir / "folder.glb");
     expect_refused("rig is a directory", args_for(audio, dir / "folder.glb", kProfile, out), 4,
                    {"folder.glb", "is a directory"}, out);
+
+    // Symbolic links in the rig's folder that lead out of it: the URI text is clean, where it leads is not.
+    // Each is refused with exit 4 naming the URI and the destination, and nothing is written.
+    test::TempDir elsewhere("badrigcli-elsewhere");
+    test::write_text(elsewhere / "tri.bin", std::string(36, '\0'));
+    fs::create_symlink("/etc/passwd", dir / "leak.png");
+    fs::create_symlink(elsewhere / "tri.bin", dir / "linked.bin");
+    fs::create_directory_symlink(elsewhere.path(), dir / "maps");
+    json image_link = test::minimal_gltf(kTriangleUri);
+    image_link["images"] = json::array({json{{"uri", "leak.png"}}});
+    refuse_json("image URI through a symlink to /etc/passwd", "image_link.gltf", image_link,
+                {"\"leak.png\"", "leads outside the rig's folder", "/etc/passwd"});
+    refuse_json("buffer URI through a symlink out of the folder", "buffer_link.gltf", test::minimal_gltf("linked.bin"),
+                {"\"linked.bin\"", "leads outside the rig's folder", (elsewhere / "tri.bin").string()});
+    json folder_link = test::minimal_gltf(kTriangleUri);
+    folder_link["images"] = json::array({json{{"uri", "maps/tri.bin"}}});
+    refuse_json("image URI through a symlinked folder", "folder_link.gltf", folder_link,
+                {"\"maps/tri.bin\"", "leads outside the rig's folder"});
+    const std::string passwd = test::read_text("/etc/passwd");
+    for (const auto& entry : fs::directory_iterator(dir.path()))
+        if (fs::is_regular_file(entry.symlink_status()) && entry.path().extension() != ".png")
+            CHECK(test::read_text(entry.path()).find(passwd.substr(0, 24)) == std::string::npos);
 }
 
 TEST_CASE("bad profiles are refused by the command with exit code 5", "[bad-input]") {
@@ -378,8 +401,13 @@ TEST_CASE("bad outputs are refused with exit code 6 and nothing written", "[bad-
     expect_refused("output is a directory", args_for(audio, kRig, kProfile, dir / "out_dir.glb"), 6,
                    {"out_dir.glb", "is a directory"}, dir / "out_dir.glb" / "never");
 
-    // Read-only output folder. Root ignores permission bits, so as root the folder is made a
-    // read-only bind mount of itself.
+}
+
+TEST_CASE("a read-only output folder is refused with exit code 6", "[bad-input]") {
+    test::TempDir dir("readonly");
+    const fs::path audio = dir / "a.wav";
+    test::write_wav_pcm16(audio, tone(1.0, 16000), 16000);
+    // Root ignores permission bits, so as root the folder is made a read-only bind mount of itself.
     fs::create_directories(dir / "ro");
     bool read_only = false;
     if (!run_as_root()) {
@@ -389,31 +417,32 @@ TEST_CASE("bad outputs are refused with exit code 6 and nothing written", "[bad-
         read_only = ::mount(nullptr, (dir / "ro").c_str(), nullptr, MS_REMOUNT | MS_BIND | MS_RDONLY, nullptr) == 0;
         if (!read_only) ::umount((dir / "ro").c_str());
     }
-    if (read_only) {
-        expect_refused("read-only output folder", args_for(audio, kRig, kProfile, dir / "ro" / "out.glb"), 6,
-                       {"out.glb", "not writable"}, dir / "ro" / "out.glb");
-        if (run_as_root()) ::umount((dir / "ro").c_str());
-        ::chmod((dir / "ro").c_str(), 0755);
-    } else {
-        WARN("running as root without mount permission: the read-only folder case is skipped");
-    }
+    if (!read_only)
+        PROMANIM_SKIP(test::Absent::environment, "mount", "root without mount permission cannot make a read-only folder");
+    expect_refused("read-only output folder", args_for(audio, kRig, kProfile, dir / "ro" / "out.glb"), 6,
+                   {"out.glb", "not writable"}, dir / "ro" / "out.glb");
+    if (run_as_root()) ::umount((dir / "ro").c_str());
+    ::chmod((dir / "ro").c_str(), 0755);
+}
 
-    // Disk full: a 64 KiB tmpfs cannot hold the 2 MB output.
+TEST_CASE("a full disk is refused with exit code 6 and the previous output is untouched", "[bad-input]") {
+    test::TempDir dir("diskfull");
+    const fs::path audio = dir / "a.wav";
+    test::write_wav_pcm16(audio, tone(1.0, 16000), 16000);
+    // A 64 KiB tmpfs cannot hold the 2 MB output.
     fs::create_directories(dir / "full");
-    if (::mount("tmpfs", (dir / "full").c_str(), "tmpfs", 0, "size=64k") == 0) {
-        test::write_text(dir / "full" / "out.glb", "previous output");
-        const auto full = test::run_promanim(args_for(audio, kRig, kProfile, dir / "full" / "out.glb"));
-        INFO(full.err);
-        CHECK(full.exit_code == 6);
-        CHECK_THAT(full.err, Catch::Contains("out.glb"));
-        CHECK_THAT(full.err, Catch::Contains("disk full"));
-        // The previous output is untouched and no temporary file is left.
-        CHECK(test::read_text(dir / "full" / "out.glb") == "previous output");
-        CHECK(temp_files_in(dir / "full").empty());
-        ::umount((dir / "full").c_str());
-    } else {
-        WARN("cannot mount a tmpfs (not root?): the disk-full case is skipped");
-    }
+    if (::mount("tmpfs", (dir / "full").c_str(), "tmpfs", 0, "size=64k") != 0)
+        PROMANIM_SKIP(test::Absent::environment, "tmpfs mount", "needs root (CAP_SYS_ADMIN) to mount a small tmpfs");
+    test::write_text(dir / "full" / "out.glb", "previous output");
+    const auto full = test::run_promanim(args_for(audio, kRig, kProfile, dir / "full" / "out.glb"));
+    INFO(full.err);
+    CHECK(full.exit_code == 6);
+    CHECK_THAT(full.err, Catch::Contains("out.glb"));
+    CHECK_THAT(full.err, Catch::Contains("disk full"));
+    // The previous output is untouched and no temporary file is left.
+    CHECK(test::read_text(dir / "full" / "out.glb") == "previous output");
+    CHECK(temp_files_in(dir / "full").empty());
+    ::umount((dir / "full").c_str());
 }
 
 TEST_CASE("the fuzzers' crashing inputs are refused with an Error", "[bad-input]") {
@@ -459,130 +488,276 @@ TEST_CASE("the fuzzers' crashing inputs are refused with an Error", "[bad-input]
 
 namespace {
 
-pid_t spawn_promanim(const std::vector<std::string>& args) {
+// Starts promanim with PROMANIM_TEST_STOP_AT=stop_at (src/common/test_hooks.hpp): it stops itself
+// (SIGSTOP) at that point of the run, so the tests act at a known moment instead of after a sleep.
+pid_t spawn_promanim(const std::vector<std::string>& args, const std::string& stop_at) {
     std::vector<std::string> argv{PROMANIM_EXE};
     argv.insert(argv.end(), args.begin(), args.end());
     std::vector<char*> raw;
     for (std::string& a : argv) raw.push_back(a.data());
     raw.push_back(nullptr);
+    std::vector<std::string> env_strings;
+    for (char** e = environ; *e != nullptr; ++e)
+        if (std::strncmp(*e, "PROMANIM_TEST_STOP_AT=", 22) != 0) env_strings.emplace_back(*e);
+    env_strings.push_back("PROMANIM_TEST_STOP_AT=" + stop_at);
+    std::vector<char*> envp;
+    for (std::string& e : env_strings) envp.push_back(e.data());
+    envp.push_back(nullptr);
     posix_spawn_file_actions_t actions;
     posix_spawn_file_actions_init(&actions);
     posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
     posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
-    // The child starts with default dispositions for the signals the test sends, whatever ours are.
     posix_spawnattr_t attr;
     posix_spawnattr_init(&attr);
+    // The child must not inherit a blocked or ignored SIGINT/SIGTERM from the test runner.
     sigset_t defaults;
     sigemptyset(&defaults);
     sigaddset(&defaults, SIGINT);
     sigaddset(&defaults, SIGTERM);
+    sigaddset(&defaults, SIGHUP);
     posix_spawnattr_setsigdefault(&attr, &defaults);
     sigset_t none;
     sigemptyset(&none);
     posix_spawnattr_setsigmask(&attr, &none);
     posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETSIGMASK);
     pid_t pid = -1;
-    const int rc = posix_spawn(&pid, raw[0], &actions, &attr, raw.data(), environ);
+    const int rc = posix_spawn(&pid, raw[0], &actions, &attr, raw.data(), envp.data());
     posix_spawn_file_actions_destroy(&actions);
     posix_spawnattr_destroy(&attr);
     REQUIRE(rc == 0);
     return pid;
 }
 
-struct Interrupted {
+// Waits until the child stops at its point (true) or ends without reaching it (false).
+bool wait_until_stopped(pid_t pid, int& status) {
+    REQUIRE(::waitpid(pid, &status, WUNTRACED) == pid);
+    return WIFSTOPPED(status);
+}
+
+struct Ended {
     bool by_signal = false;
-    int code = -1;  // exit code when it finished first
+    int signal = 0;
+    int code = -1;
 };
 
-Interrupted run_and_signal(const std::vector<std::string>& args, int sig, std::chrono::milliseconds after) {
-    const pid_t pid = spawn_promanim(args);
-    std::this_thread::sleep_for(after);
-    ::kill(pid, sig);
+// Sends `sig` to a stopped child (0: none), continues it through any further stops, and reaps it.
+Ended deliver_and_finish(pid_t pid, int sig) {
+    if (sig != 0) REQUIRE(::kill(pid, sig) == 0);
     int status = 0;
-    ::waitpid(pid, &status, 0);
-    Interrupted r;
-    r.by_signal = WIFSIGNALED(status) && WTERMSIG(status) == sig;
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
+    for (;;) {
+        ::kill(pid, SIGCONT);
+        REQUIRE(::waitpid(pid, &status, WUNTRACED) == pid);
+        if (!WIFSTOPPED(status)) break;
+    }
+    Ended e;
+    e.by_signal = WIFSIGNALED(status);
+    e.signal = e.by_signal ? WTERMSIG(status) : 0;
+    e.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return e;
 }
 
 }  // namespace
 
 TEST_CASE("SIGINT and SIGTERM leave no partial output and no temporary file", "[bad-input][signals]") {
+    // Each signal is delivered at a known point of the run (the stop hook), in every stage and while
+    // each kind of output is being written: the output is then either the previous file or absent,
+    // never partial, and no temporary file is left.
     test::TempDir dir("signals");
     const fs::path out = dir / "out.glb";
-
-    // Early: 20 minutes of audio keep promanim decoding and analysing for many seconds; a signal
-    // 0.3 s in stops it before any output exists, and an existing output is left as it was.
-    const fs::path long_audio = dir / "long.wav";
-    {
-        const std::vector<float> burst = tone(10.0, 16000);
-        std::vector<float> s;
-        s.reserve(burst.size() * 120);
-        for (int i = 0; i < 120; ++i) s.insert(s.end(), burst.begin(), burst.end());
-        test::write_wav_pcm16(long_audio, s, 16000);
-    }
-    for (const int sig : {SIGINT, SIGTERM}) {
-        INFO("signal " << sig);
-        fs::remove(out);
-        Interrupted r = run_and_signal(args_for(long_audio, kRig, kProfile, out), sig, std::chrono::milliseconds(300));
-        CHECK(r.by_signal);
-        CHECK_FALSE(fs::exists(out));
-        CHECK(temp_files_in(dir.path()).empty());
-        test::write_text(out, "previous output");
-        r = run_and_signal(args_for(long_audio, kRig, kProfile, out), sig, std::chrono::milliseconds(500));
-        CHECK(r.by_signal);
-        CHECK(test::read_text(out) == "previous output");
-        CHECK(temp_files_in(dir.path()).empty());
-    }
-
-    // Late: a short input, with the signal sent at points up to and past the end of a typical run,
-    // so some land while the output is being written. Whatever the timing, the output is either the
-    // previous file or the complete new one, and no temporary file is left.
     const fs::path audio = dir / "short.wav";
     test::write_wav_pcm16(audio, tone(5.0, 16000), 16000);
-    const auto t0 = std::chrono::steady_clock::now();
     const auto ref = test::run_promanim(args_for(audio, kRig, kProfile, dir / "reference.glb"));
-    const auto full_ms =
-        std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - t0).count();
     INFO(ref.err);
     REQUIRE(ref.exit_code == 0);
     const std::string complete = test::read_text(dir / "reference.glb");
-    int interrupted = 0, finished = 0;
-    for (const int sig : {SIGINT, SIGTERM}) {
-        for (const double fraction : {0.5, 0.8, 0.9, 0.95, 1.0, 1.1}) {
-            test::write_text(out, "previous output");
-            const auto delay = std::chrono::milliseconds(static_cast<long>(fraction * double(full_ms)));
-            const Interrupted r = run_and_signal(args_for(audio, kRig, kProfile, out), sig, delay);
-            INFO("signal " << sig << " after " << delay.count() << " ms of a " << full_ms << " ms run");
-            const std::string now = test::read_text(out);
-            CHECK((now == "previous output" || now == complete));
-            if (r.by_signal) {
-                ++interrupted;
-            } else {
-                ++finished;
-                CHECK(r.code == 0);
-                CHECK(now == complete);
+    fs::remove(dir / "reference.glb");
+
+    const std::vector<std::string> points = {"read profile and rig", "decode", "analyse", "schedule", "bake", "writing"};
+    for (const int sig : {SIGINT, SIGTERM, SIGHUP}) {
+        for (const std::string& point : points) {
+            for (const bool previous : {false, true}) {
+                INFO("signal " << sig << " at \"" << point << "\", " << (previous ? "an earlier output exists" : "no output yet"));
+                fs::remove(out);
+                if (previous) test::write_text(out, "previous output");
+                const pid_t pid = spawn_promanim(args_for(audio, kRig, kProfile, out), point);
+                int status = 0;
+                REQUIRE(wait_until_stopped(pid, status));
+                if (point == "writing") CHECK(temp_files_in(dir.path()).size() == 1);  // the half-written file
+                const Ended e = deliver_and_finish(pid, sig);
+                CHECK(e.by_signal);
+                CHECK(e.signal == sig);
+                if (previous) CHECK(test::read_text(out) == "previous output");
+                else CHECK_FALSE(fs::exists(out));
+                CHECK(temp_files_in(dir.path()).empty());
             }
-            CHECK(temp_files_in(dir.path()).empty());
         }
     }
-    // Which of these land mid-run depends on the machine's load, so their count is reported, not
-    // asserted; the early signals above are the ones guaranteed to interrupt a run.
-    WARN(interrupted << " late signals interrupted a run, " << finished << " runs finished first");
 
-    // SIGKILL cannot be caught: it may leave the temporary file (named after the output, hidden),
-    // never a partial output.
-    for (const double fraction : {0.7, 0.9, 0.97, 1.0}) {
-        test::write_text(out, "previous output");
-        const auto delay = std::chrono::milliseconds(static_cast<long>(fraction * double(full_ms)));
-        (void)run_and_signal(args_for(audio, kRig, kProfile, out), SIGKILL, delay);
-        const std::string now = test::read_text(out);
-        CHECK((now == "previous output" || now == complete));
-        for (const std::string& name : temp_files_in(dir.path())) {
-            CHECK_THAT(name, Catch::StartsWith(".out.glb.promanim-"));
-            fs::remove(dir / name);  // what a user cleans up after kill -9 (docs/security.md)
+    // Side outputs (--tags-out, --schedule-out, --report) go through the same atomic writer: a signal
+    // while the last of them is written leaves the main output complete and that side output absent.
+    {
+        fs::remove(out);
+        const fs::path tags = dir / "tags.json", schedule = dir / "schedule.json", report = dir / "report.html";
+        const pid_t pid = spawn_promanim(args_for(audio, kRig, kProfile, out,
+                                                  {"--tags-out", tags.string(), "--schedule-out", schedule.string(),
+                                                   "--report", report.string()}),
+                                         "writing");
+        int status = 0;
+        int stops = 0;
+        REQUIRE(wait_until_stopped(pid, status));
+        // Continue through the stops of the main output, tags and schedule; stop in the report.
+        for (; stops < 3; ++stops) {
+            ::kill(pid, SIGCONT);
+            REQUIRE(wait_until_stopped(pid, status));
         }
+        const Ended e = deliver_and_finish(pid, SIGINT);
+        CHECK(e.by_signal);
+        CHECK(test::read_text(out) == complete);
+        CHECK(fs::exists(tags));
+        CHECK(fs::exists(schedule));
+        CHECK_FALSE(fs::exists(report));
+        CHECK(temp_files_in(dir.path()).empty());
+    }
+
+    // A signal after the output is in place changes nothing: it stays the complete new file.
+    {
+        test::write_text(out, "previous output");
+        const pid_t pid = spawn_promanim(args_for(audio, kRig, kProfile, out), "write");
+        int status = 0;
+        REQUIRE(wait_until_stopped(pid, status));
+        const Ended e = deliver_and_finish(pid, SIGTERM);
+        CHECK(e.by_signal);
+        CHECK(test::read_text(out) == complete);
+        CHECK(temp_files_in(dir.path()).empty());
+    }
+
+    // Unset, the hook does nothing: the run completes.
+    {
+        fs::remove(out);
+        const pid_t pid = spawn_promanim(args_for(audio, kRig, kProfile, out), "");
+        int status = 0;
+        CHECK_FALSE(wait_until_stopped(pid, status));
+        CHECK(WIFEXITED(status));
+        CHECK(WEXITSTATUS(status) == 0);
+        CHECK(test::read_text(out) == complete);
+    }
+}
+
+TEST_CASE("SIGKILL may leave a temporary file, which the next run into that folder removes", "[bad-input][signals]") {
+    // kill -9 cannot be caught: the half-written temporary file stays (never a partial output). The
+    // next run writing into the folder removes it, because its owner is provably gone: it holds no
+    // lock and its pid, on this host and boot, no longer exists (common/temp_files.hpp).
+    test::TempDir dir("sigkill");
+    const fs::path audio = dir / "short.wav";
+    test::write_wav_pcm16(audio, tone(3.0, 16000), 16000);
+    const fs::path out = dir / "out.glb";
+    test::write_text(out, "previous output");
+    const pid_t pid = spawn_promanim(args_for(audio, kRig, kProfile, out), "writing");
+    int status = 0;
+    REQUIRE(wait_until_stopped(pid, status));
+    REQUIRE(::kill(pid, SIGKILL) == 0);
+    REQUIRE(::waitpid(pid, &status, 0) == pid);
+    CHECK(WIFSIGNALED(status));
+    CHECK(test::read_text(out) == "previous output");
+    const std::vector<std::string> left = temp_files_in(dir.path());
+    REQUIRE(left.size() == 1);
+    CHECK_THAT(left[0], Catch::StartsWith(".out.glb.promanim-"));
+
+    // Another output in the same folder: its run cleans the dead run's file first.
+    const auto other = test::run_promanim(args_for(audio, kRig, kProfile, dir / "other.glb"));
+    INFO(other.err);
+    REQUIRE(other.exit_code == 0);
+    CHECK(temp_files_in(dir.path()).empty());
+    CHECK(test::read_text(out) == "previous output");
+}
+
+TEST_CASE("two batches into one folder: killing one leaves the other's files alone, a resumed batch cleans up", "[bad-input][signals][batch]") {
+    test::TempDir dir("batchkill");
+    const fs::path audio_a = dir / "a.wav", audio_b = dir / "b.wav";
+    test::write_wav_pcm16(audio_a, tone(3.0, 16000), 16000);
+    test::write_wav_pcm16(audio_b, tone(2.0, 16000), 16000);
+    const fs::path out = dir / "out";
+    fs::create_directories(out);
+    const std::vector<std::string> batch_a{"batch", audio_a.string(), "--rig", kRig, "--profile", kProfile,
+                                           "-o", out.string(), "--jobs", "1", "--quiet"};
+    const std::vector<std::string> batch_b{"batch", audio_b.string(), "--rig", kRig, "--profile", kProfile,
+                                           "-o", out.string(), "--jobs", "1", "--quiet"};
+
+    // Batch A stops while writing a.glb: its temporary file exists and A is alive.
+    const pid_t a = spawn_promanim(batch_a, "writing");
+    int status = 0;
+    REQUIRE(wait_until_stopped(a, status));
+    const std::vector<std::string> a_temp = temp_files_in(out);
+    REQUIRE(a_temp.size() == 1);
+
+    // Batch B writes into the same folder meanwhile: it must not take A's file (A holds its lock).
+    const auto b = test::run_promanim(batch_b);
+    INFO(b.err);
+    REQUIRE(b.exit_code == 0);
+    CHECK(fs::exists(out / "b.glb"));
+    CHECK(temp_files_in(out) == a_temp);
+
+    // A dies of kill -9 mid-write: its file stays, and the resumed batch removes it and finishes A's job.
+    REQUIRE(::kill(a, SIGKILL) == 0);
+    REQUIRE(::waitpid(a, &status, 0) == a);
+    CHECK(temp_files_in(out) == a_temp);
+    CHECK_FALSE(fs::exists(out / "a.glb"));
+    const auto resumed = test::run_promanim(batch_a);
+    INFO(resumed.err);
+    REQUIRE(resumed.exit_code == 0);
+    CHECK(fs::exists(out / "a.glb"));
+    CHECK(temp_files_in(out).empty());
+}
+
+TEST_CASE("stale temporary files: only provably dead owners are cleaned", "[bad-input][signals]") {
+    test::TempDir dir("stale");
+    auto make = [&](const std::string& name, bool old) {
+        test::write_text(dir / name, "partial");
+        if (old) {
+            const struct timespec times[2] = {{std::time(nullptr) - 3600, 0}, {std::time(nullptr) - 3600, 0}};
+            REQUIRE(::utimensat(AT_FDCWD, (dir / name).c_str(), times, 0) == 0);
+        }
+    };
+    const std::string mine = temp_file_prefix(dir / "x.glb");  // this host, this boot, this pid
+    const std::string host_boot = mine.substr(0, mine.rfind('-', mine.size() - 2) + 1);  // ".x.glb.promanim-HOST-BOOT-"
+    // A pid that does not exist: a reaped child's.
+    const pid_t child = ::fork();
+    REQUIRE(child >= 0);
+    if (child == 0) ::_exit(0);
+    REQUIRE(::waitpid(child, nullptr, 0) == child);
+    const std::string dead_local = host_boot + std::to_string(child) + "-aaaaaa";
+    const std::string alive_local = host_boot + std::to_string(::getppid()) + "-bbbbbb";  // our parent lives
+    const std::string own = mine + "cccccc";
+    const std::string host = host_boot.substr(0, host_boot.rfind('-', host_boot.size() - 2));  // ".x.glb.promanim-HOST"
+    const std::string earlier_boot = host + "-00000000-1-dddddd";
+    const std::string foreign_old = ".x.glb.promanim-otherhost-12345678-42-eeeeee";
+    const std::string foreign_new = ".y.glb.promanim-otherhost-12345678-43-ffffff";
+    const std::string foreign_locked = ".z.glb.promanim-otherhost-12345678-44-gggggg";
+    const std::string legacy_old = ".w.glb.promanim-hhhhhh";
+    const std::string not_ours = ".notes.promanim-keep";
+    make(dead_local, false);
+    make(alive_local, true);
+    make(own, true);
+    make(earlier_boot, false);
+    make(foreign_old, true);
+    make(foreign_new, false);
+    make(foreign_locked, true);
+    make(legacy_old, true);
+    make(not_ours, true);
+    // A live writer elsewhere holds its lock: the file is kept however old it looks.
+    const int held = ::open((dir / foreign_locked).c_str(), O_RDWR);
+    REQUIRE(held >= 0);
+    REQUIRE(lock_temp_file(held));
+
+    std::vector<std::string> removed = remove_stale_temp_files(dir.path());
+    ::close(held);
+    std::sort(removed.begin(), removed.end());
+    std::vector<std::string> expected{dead_local, earlier_boot, foreign_old, legacy_old};
+    std::sort(expected.begin(), expected.end());
+    CHECK(removed == expected);
+    for (const std::string& kept : {alive_local, own, foreign_new, foreign_locked, not_ours}) {
+        INFO(kept);
+        CHECK(fs::exists(dir / kept));
     }
 }
 

@@ -2,6 +2,7 @@
 // within tolerance.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -146,4 +147,133 @@ TEST_CASE("the tracks' invariant check catches what glTF forbids", "[bake]") {
     CHECK(mentions("flips quaternion sign"));
     CHECK(mentions("quaternion length"));
     CHECK(mentions("outside [0, 1]"));
+}
+
+namespace {
+
+// Rotation of `node` at each frame 0..last_frame of baked (unreduced) tracks; the rest pose where the
+// node has no rotation track.
+std::vector<glm::quat> rotation_curve(const Tracks& tracks, const Rig& rig, int node) {
+    const glm::quat rest = rig.nodes[static_cast<std::size_t>(node)].rotation;
+    std::vector<glm::quat> curve(static_cast<std::size_t>(tracks.last_frame) + 1, rest);
+    for (const Track& t : tracks.tracks) {
+        if (t.node != node || t.path != TrackPath::Rotation) continue;
+        for (std::size_t k = 0; k < t.frames.size(); ++k) {
+            const float* q = &t.values[4 * k];
+            curve[static_cast<std::size_t>(t.frames[k])] = glm::quat(q[3], q[0], q[1], q[2]);
+        }
+    }
+    return curve;
+}
+
+float largest_step_degrees(const std::vector<glm::quat>& curve) {
+    float largest = 0.0f;
+    for (std::size_t f = 1; f < curve.size(); ++f) {
+        const float dot = std::min(1.0f, std::abs(glm::dot(curve[f - 1], curve[f])));
+        largest = std::max(largest, glm::degrees(2.0f * std::acos(dot)));
+    }
+    return largest;
+}
+
+}  // namespace
+
+TEST_CASE("a clip moves only its set's nodes (masks)", "[bake]") {
+    // Bake with and without one clip event: every node whose curve differs belongs to the event's
+    // set (profiles/pim.json lists them), whatever else (base pose, breathing) the bake adds.
+    const RigDocument doc = read_rig(test::bundled_rig(), RigLimits{});
+    const Rig& rig = doc.rig();
+    const Profile profile = load_profile(test::bundled_profile());
+    Schedule empty;
+    empty.duration_s = 3.0;
+    const Tracks base = bake(empty, rig, profile, 30.0);
+    const std::pair<const char*, const ClipSetParams*> sets[] = {{"head", &profile.gestures.head},
+                                                                 {"body", &profile.gestures.body},
+                                                                 {"arms", &profile.gestures.arms},
+                                                                 {"legs", &profile.gestures.legs}};
+    for (const auto& [set, params] : sets) {
+        for (const std::string& clip : params->clips) {
+            INFO("set " << set << ", clip " << clip);
+            REQUIRE(rig.find_clip(clip) >= 0);
+            Schedule s = empty;
+            ClipEvent e;
+            e.set = set;
+            e.clip = clip;
+            e.start_s = 0.5;
+            e.end_s = 0.5 + std::min(2.0, rig.clips[static_cast<std::size_t>(rig.find_clip(clip))].duration_s);
+            e.stroke_s = (e.start_s + e.end_s) / 2;
+            s.clips.push_back(e);
+            const Tracks with = bake(s, rig, profile, 30.0);
+            int moved = 0;
+            for (std::size_t n = 0; n < rig.nodes.size(); ++n) {
+                const auto a = rotation_curve(base, rig, static_cast<int>(n));
+                const auto b = rotation_curve(with, rig, static_cast<int>(n));
+                bool differs = false;
+                for (std::size_t f = 0; f < a.size(); ++f)
+                    differs = differs || std::abs(std::abs(glm::dot(a[f], b[f])) - 1.0f) > 1e-6f;
+                if (!differs) continue;
+                ++moved;
+                INFO("node " << rig.nodes[n].name);
+                CHECK(std::find(params->nodes.begin(), params->nodes.end(), rig.nodes[n].name) != params->nodes.end());
+            }
+            CHECK(moved > 0);  // the clip does something
+        }
+    }
+}
+
+TEST_CASE("cross-fades are continuous at every frame, and without them the cut shows", "[bake]") {
+    // A clip cut off in the middle of its motion, and two clips of one set back to back: with the
+    // blends, no frame-to-frame step is much larger than the clip's own motion; with the blends set
+    // to zero the same cut jumps (which shows the measure can fail).
+    const RigDocument doc = read_rig(test::bundled_rig(), RigLimits{});
+    const Rig& rig = doc.rig();
+    const Profile profile = load_profile(test::bundled_profile());
+    const int head = rig.find_node("Head");
+    REQUIRE(head >= 0);
+    const int nod = rig.find_clip("head_nod");
+    const int shake = rig.find_clip("head_shake");
+    REQUIRE(nod >= 0);
+    REQUIRE(shake >= 0);
+
+    // The clip's own largest step at 30 fps, played whole with long blends.
+    auto event = [&](const std::string& clip, double start, double end, double blend) {
+        ClipEvent e;
+        e.set = "head";
+        e.clip = clip;
+        e.start_s = start;
+        e.end_s = end;
+        e.stroke_s = (start + end) / 2;
+        e.blend_in_s = e.blend_out_s = blend;
+        return e;
+    };
+    Schedule whole;
+    whole.duration_s = 6.0;
+    const double nod_length = rig.clips[static_cast<std::size_t>(nod)].duration_s;
+    whole.clips = {event("head_nod", 0.5, 0.5 + nod_length, 0.3)};
+    const float own_step = largest_step_degrees(rotation_curve(bake(whole, rig, profile, 30.0), rig, head));
+    REQUIRE(own_step > 0.05f);
+
+    // Cut the nod where it is furthest from the rest pose, so a cut without blending must jump.
+    const auto played = rotation_curve(bake(whole, rig, profile, 30.0), rig, head);
+    const glm::quat rest = rig.nodes[static_cast<std::size_t>(head)].rotation;
+    std::size_t apex = 0;
+    float apex_angle = 0.0f;
+    for (std::size_t f = 0; f < played.size(); ++f) {
+        const float a = glm::degrees(2.0f * std::acos(std::min(1.0f, std::abs(glm::dot(played[f], rest)))));
+        if (a > apex_angle) apex_angle = a, apex = f;
+    }
+    REQUIRE(apex_angle > 3.0f);
+    const double cut_s = static_cast<double>(apex) / 30.0 + 0.01;
+    Schedule cut = whole;
+    cut.clips = {event("head_nod", 0.5, cut_s, 0.2), event("head_shake", cut_s + 1.0, cut_s + 2.2, 0.25),
+                 event("head_nod", cut_s + 2.1, cut_s + 2.1 + nod_length, 0.25)};
+    const float blended = largest_step_degrees(rotation_curve(bake(cut, rig, profile, 30.0), rig, head));
+    INFO("own step " << own_step << " deg, apex " << apex_angle << " deg, blended cut " << blended << " deg");
+    CHECK(blended < 2.5f * own_step + 0.5f);
+
+    Schedule hard = cut;
+    for (ClipEvent& e : hard.clips) e.blend_in_s = e.blend_out_s = 0.0;
+    const float jumped = largest_step_degrees(rotation_curve(bake(hard, rig, profile, 30.0), rig, head));
+    INFO("unblended cut " << jumped << " deg");
+    CHECK(jumped > 0.8f * apex_angle);
+    CHECK(jumped > blended * 1.5f);
 }

@@ -158,11 +158,9 @@ TEST_CASE("each failure has its exit code a message naming the file and no outpu
     expect_failure(animate_args(audio, dir / "out.fbx"), 6, {"out.fbx", "unknown output format"}, dir / "out.fbx");
     fs::create_directories(dir / "ro");
     ::chmod((dir / "ro").c_str(), 0555);
-    if (::geteuid() != 0) {
+    // Root writes anyway; test_bad_input.cpp's read-only case covers root with a read-only bind mount.
+    if (::geteuid() != 0)
         expect_failure(animate_args(audio, dir / "ro" / "out.glb"), 6, {"not writable"}, dir / "ro" / "out.glb");
-    } else {
-        WARN("running as root: the read-only folder case cannot be tested (root writes anyway)");
-    }
     ::chmod((dir / "ro").c_str(), 0755);
 }
 

@@ -401,3 +401,61 @@ TEST_CASE("a failed write leaves no file behind", "[gltf]") {
     CHECK_THROWS_AS(write_animated_gltf(in, sample_tracks(in.rig()), WriteOptions{}, dir / "out.fbx"), Error);
     CHECK(fs::is_empty(dir.path()));
 }
+
+TEST_CASE("symbolic links that lead out of the rig's folder are refused, links inside it are followed", "[gltf]") {
+    // Rigs arrive as unpacked archives: a link named like a texture or buffer must not hand any
+    // readable file of the machine to the output (docs/security.md, "Rig confinement").
+    test::TempDir outside("confine-outside");
+    test::TempDir dir("confine");
+    const std::vector<float> v{0, 0, 0, 1, 0, 0, 0, 1, 0};
+    const std::string secret = "root:x:0:0:secret-line-that-must-not-leak\n";
+    test::write_text(outside / "secret.txt", secret);
+    std::ofstream(outside / "tri.bin", std::ios::binary).write(reinterpret_cast<const char*>(v.data()), 36);
+    std::ofstream(dir / "tri.bin", std::ios::binary).write(reinterpret_cast<const char*>(v.data()), 36);
+    fs::create_directories(dir / "sub");
+    std::ofstream(dir / "sub" / "real.bin", std::ios::binary).write(reinterpret_cast<const char*>(v.data()), 36);
+
+    fs::create_symlink(outside / "secret.txt", dir / "leak.png");          // an image link to a file outside
+    fs::create_symlink(outside / "tri.bin", dir / "buffer-link.bin");     // a buffer link to a file outside
+    fs::create_directory_symlink(outside.path(), dir / "textures");       // a folder link
+    fs::create_symlink("sub/real.bin", dir / "inside.bin");               // relative, stays inside
+    fs::create_symlink("/etc/passwd", dir / "passwd.png");                // absolute, to a system file
+
+    auto with_image = [&](const std::string& name, const std::string& image_uri) {
+        json doc = test::minimal_gltf("tri.bin");
+        doc["images"] = json::array({json{{"uri", image_uri}}});
+        test::write_text(dir / name, doc.dump());
+        return dir / name;
+    };
+    auto with_buffer = [&](const std::string& name, const std::string& buffer_uri) {
+        test::write_text(dir / name, test::minimal_gltf(buffer_uri).dump());
+        return dir / name;
+    };
+    auto refused = [&](const fs::path& rig, const std::string& uri, const std::string& destination) {
+        INFO(rig.filename().string());
+        try {
+            (void)read_rig(rig, RigLimits{});
+            FAIL("a link out of the folder was read");
+        } catch (const Error& e) {
+            CHECK(e.kind() == ErrorKind::Rig);
+            CHECK_THAT(e.what(), Catch::Contains("\"" + uri + "\"") && Catch::Contains("leads outside the rig's folder") &&
+                                     Catch::Contains(destination));
+        }
+    };
+    refused(with_image("image.gltf", "leak.png"), "leak.png", (outside / "secret.txt").string());
+    refused(with_image("system.gltf", "passwd.png"), "passwd.png", "/etc/passwd");
+    refused(with_image("folder.gltf", "textures/secret.txt"), "textures/secret.txt", (outside / "secret.txt").string());
+    refused(with_buffer("buffer.gltf", "buffer-link.bin"), "buffer-link.bin", (outside / "tri.bin").string());
+
+    // A link that stays inside the folder is an ordinary file.
+    const RigDocument inside = read_rig(with_buffer("inside.gltf", "inside.bin"), RigLimits{});
+    CHECK(inside.source().buffers.at(0)->size() == 36);
+
+    // The documented escape hatch reads the link's target.
+    RigLimits allow;
+    allow.allow_links_outside_folder = true;
+    const RigDocument allowed = read_rig(dir / "image.gltf", allow);
+    const auto& image = allowed.source().external_images.at(0);
+    REQUIRE(image);
+    CHECK(std::string(image->begin(), image->end()) == secret);
+}

@@ -2,12 +2,17 @@
 // the same key table the parser uses.
 #include <catch2/catch.hpp>
 
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+
 #include "promanim/error.hpp"
 #include "promanim/profile.hpp"
 #include "promanim/rig.hpp"
 #include "test_support.hpp"
 
 using namespace promanim;
+using json = nlohmann::json;
 
 namespace {
 
@@ -141,6 +146,98 @@ TEST_CASE("the committed reference profile and docs match the key table", "[prof
     CHECK(p.lipsync.smoothing_ms == Profile{}.lipsync.smoothing_ms);
     const std::string docs = test::read_text(test::source_dir() / "docs" / "profile.md");
     CHECK_THAT(docs, Catch::Contains(reference_profile_markdown()));
+}
+
+TEST_CASE("every key of the reference profile is read into its own field and written back", "[profile]") {
+    // For each key: a profile that sets only that key to a value other than its default must come
+    // back (profile_to_json) with that value there and every other key at its default. This catches
+    // a key wired to the wrong field, a key that is parsed but ignored, and a getter that lies.
+    const json defaults = json::parse(profile_to_json(Profile{}));
+    CHECK(json::parse(profile_to_json(parse_profile(defaults.dump(), "defaults.json"))) == defaults);
+    const auto at = [](json& root, const std::string& path) -> json& {
+        json* node = &root;
+        std::string rest = path;
+        for (std::size_t dot; (dot = rest.find('.')) != std::string::npos; rest = rest.substr(dot + 1))
+            node = &(*node)[rest.substr(0, dot)];
+        return (*node)[rest];
+    };
+    int scalar_keys = 0;
+    for (const ProfileKey& key : profile_keys()) {
+        INFO("key " << key.path);
+        json base = defaults;
+        const json def = at(base, key.path);
+        std::vector<json> candidates;
+        const double fractions[] = {0.37, 0.81, 0.0, 1.0, 0.05, 0.13, 0.25, 0.5, 0.63, 0.95};
+        if (key.type == "number" || key.type == "integer") {
+            if (key.min == key.max) continue;  // a fixed value ("version"): nothing else to set
+            // Values near the default first (rules between keys, such as low < high, hold there),
+            // then points across the range.
+            std::vector<double> values;
+            if (def.is_number())
+                for (const double f : {1.1, 0.9, 1.5, 0.5})
+                    if (def.get<double>() * f >= key.min && def.get<double>() * f <= key.max) values.push_back(def.get<double>() * f);
+            for (const double f : fractions) values.push_back(key.min + f * (key.max - key.min));
+            for (const double v : values) {
+                if (key.type == "integer") candidates.push_back(std::llround(v));
+                else candidates.push_back(v);
+            }
+        } else if (key.type == "bool") {
+            candidates.push_back(!def.get<bool>());
+        } else if (key.type == "string") {
+            candidates.push_back("round_trip_value");
+        } else if (key.type == "choice") {
+            for (const std::string& c : key.choices) candidates.push_back(c);
+        } else if (key.type == "names") {
+            candidates.push_back(json::array({"NodeA", "NodeB"}));
+        } else if (key.type == "vector") {
+            candidates.push_back(json::array({0.0, 0.6, 0.8}));
+        } else {
+            continue;  // structured keys (controllers, strokes, gaze points): test cases above read them
+        }
+        if (key.path == "analysis.preset") {
+            // A starting point, not a stored value: "paper" must change analysis keys, nothing else.
+            json paper = json::object();
+            at(paper, key.path) = "paper";
+            const json back = json::parse(profile_to_json(parse_profile(paper.dump(), "p.json")));
+            CHECK(back["analysis"] != defaults["analysis"]);
+            json rest = back;
+            rest.erase("analysis");
+            json rest_defaults = defaults;
+            rest_defaults.erase("analysis");
+            CHECK(rest == rest_defaults);
+            continue;
+        }
+        ++scalar_keys;
+        bool tested = false;
+        for (const json& value : candidates) {
+            if (value == def) continue;
+            json one = json::object();
+            at(one, key.path) = value;
+            Profile p;
+            try {
+                p = parse_profile(one.dump(), "p.json");
+            } catch (const Error&) {
+                continue;  // a rule between keys (low < high): try the next value
+            }
+            json back = json::parse(profile_to_json(p));
+            const json got = at(back, key.path);
+            INFO("set " << value.dump() << ", read back " << got.dump());
+            if (value.is_number() && got.is_number()) {
+                CHECK(got.get<double>() == Approx(value.get<double>()).epsilon(1e-9));
+            } else if (value.is_array() && got.is_array() && key.type == "vector") {
+                REQUIRE(got.size() == value.size());
+                for (std::size_t i = 0; i < got.size(); ++i) CHECK(got[i].get<double>() == Approx(value[i].get<double>()).margin(1e-6));
+            } else {
+                CHECK(got == value);
+            }
+            at(back, key.path) = def;
+            CHECK(back == defaults);
+            tested = true;
+            break;
+        }
+        CHECK(tested);
+    }
+    CHECK(scalar_keys > 100);
 }
 
 TEST_CASE("shipped profiles load and fit the bundled rig", "[profile]") {

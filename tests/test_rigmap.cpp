@@ -308,6 +308,66 @@ TEST_CASE("face fallbacks: jaw joint rotation, eyelid joints, nothing with a not
     CHECK_NOTHROW(check_profile_against_rig(parse_profile(text, "generated"), b.rig));
 }
 
+TEST_CASE("each shared rig maps to the roles its skeleton has", "[rigmap]") {
+    PROMANIM_REQUIRE_SHARED();
+    const fs::path rigs = *test::shared_dir() / "rigs";
+    auto name_of = [](const RigDocument& doc, const RigMap& map, Role role) -> std::string {
+        const int n = map.node(role);
+        return n < 0 ? "" : doc.rig().nodes[static_cast<std::size_t>(n)].name;
+    };
+    auto no_face = [](const RigMap& map) {
+        for (const char* key : {"jaw", "blink_left", "blink_right", "brow_raise", "viseme_aa"}) {
+            INFO(key);
+            CHECK(face(map, key).channels.empty());
+        }
+    };
+    {
+        // Fox: a quadruped whose bone names read as a body, front legs as arms, no face at all.
+        const RigDocument doc = read_rig(rigs / "Fox.glb", RigLimits{});
+        const RigMap map = map_rig(doc.rig(), read_vrm_info(doc));
+        CHECK(name_of(doc, map, Role::Hips) == "b_Hip_01");
+        CHECK(name_of(doc, map, Role::Chest) == "b_Spine02_03");
+        CHECK(name_of(doc, map, Role::Neck) == "b_Neck_04");
+        CHECK(name_of(doc, map, Role::Head) == "b_Head_05");
+        CHECK(name_of(doc, map, Role::UpperArmL) == "b_LeftUpperArm_09");
+        CHECK(name_of(doc, map, Role::UpperArmR) == "b_RightUpperArm_06");
+        CHECK(name_of(doc, map, Role::FootR) == "b_RightFoot01_021");
+        CHECK(name_of(doc, map, Role::Jaw).empty());
+        CHECK(name_of(doc, map, Role::EyeL).empty());
+        no_face(map);
+        CHECK(has_note(map, "no eye joints and no look shapes"));
+        // Its clips (Survey, Walk, Run) are locomotion or whole-body: none is assigned to a set.
+        const json p = json::parse(make_profile_json(doc.rig(), map, "Fox.glb"));
+        for (const char* set : {"head", "body", "arms", "legs"}) CHECK(p["gestures"][set]["clips"].empty());
+        CHECK(p["gestures"]["head"]["nodes"] == json::array({"b_Neck_04", "b_Head_05"}));
+    }
+    {
+        // SimpleSkin: two joints, too few for any role; nothing in the face.
+        const RigDocument doc = read_rig(rigs / "SimpleSkin.gltf", RigLimits{});
+        const RigMap map = map_rig(doc.rig(), read_vrm_info(doc));
+        for (std::size_t r = 0; r < kRoleCount; ++r) {
+            INFO(to_string(static_cast<Role>(r)));
+            CHECK(map.node(static_cast<Role>(r)) < 0);
+        }
+        no_face(map);
+        CHECK(has_note(map, "2 joints are too few for a humanoid"));
+    }
+    {
+        // RobotExpressive: Blender .L/.R names; its chest is the first of its two "Torso" nodes.
+        const RigDocument doc = read_rig(rigs / "RobotExpressive.glb", RigLimits{});
+        const RigMap map = map_rig(doc.rig(), read_vrm_info(doc));
+        CHECK(name_of(doc, map, Role::Hips) == "Hips");
+        CHECK(name_of(doc, map, Role::Spine) == "Abdomen");
+        CHECK(name_of(doc, map, Role::Chest) == "Torso");
+        CHECK(name_of(doc, map, Role::Head) == "Head");
+        CHECK(name_of(doc, map, Role::UpperArmL) == "UpperArm.L");
+        CHECK(name_of(doc, map, Role::LowerArmR) == "LowerArm.R");
+        CHECK(name_of(doc, map, Role::UpperLegL) == "UpperLeg.L");
+        CHECK(name_of(doc, map, Role::FootR) == "Foot.R");
+        CHECK(morph_of(map, "brow_raise") == "Surprised");
+    }
+}
+
 TEST_CASE("the profiles in tests/profiles load and fit their shared rigs", "[rigmap]") {
     PROMANIM_REQUIRE_SHARED();
     const auto shared = test::shared_dir();

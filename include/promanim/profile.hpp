@@ -186,6 +186,19 @@ Profile load_profile(const std::filesystem::path& path);
 // each missing one with its JSON path and, where close, the rig's name it probably meant.
 void check_profile_against_rig(const Profile& profile, const Rig& rig);
 
+// A profile as JSON with every key (no comments): what a run actually used, defaults filled in.
+// parse_profile(profile_to_json(p)) gives p back.
+std::string profile_to_json(const Profile& profile);
+
+// The key table, for tools and tests: each key's dotted path, type and range.
+struct ProfileKey {
+    std::string path;  // "lipsync.smoothing_ms"
+    std::string type;  // "number", "integer", "bool", "string", "choice", or a structured type's name
+    double min = 0.0, max = 0.0;       // number and integer keys
+    std::vector<std::string> choices;  // choice keys
+};
+std::vector<ProfileKey> profile_keys();
+
 // The reference profile: every key with its default, and a "$key" comment with unit, range and meaning.
 std::string reference_profile_json();
 // The same as a Markdown table for docs/profile.md.

@@ -76,6 +76,9 @@ struct Rig {
 struct RigLimits {
     std::uint64_t max_file_bytes = 2ull << 30;  // 2 GiB of glTF/GLB plus its buffers
     std::size_t max_nodes = 100000;
+    // Buffers and images must really lie inside the rig's folder (symlinks resolved at the open);
+    // true (--allow-links-outside-rig) reads what a link inside the folder points at anywhere.
+    bool allow_links_outside_folder = false;
 };
 
 // A parsed rig plus everything needed to write it back unchanged with an animation appended.

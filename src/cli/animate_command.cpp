@@ -101,6 +101,8 @@ Command add_animate_command(CLI::App& root) {
                            ->check(CLI::Range(0.001, 86400.0));
     root.add_option("--max-rig-bytes", o->rig_limits.max_file_bytes, "largest accepted rig incl. buffers (default 2 GiB)");
     root.add_option("--max-nodes", o->rig_limits.max_nodes, "most nodes accepted in a rig (default 100000)");
+    root.add_flag("--allow-links-outside-rig", o->rig_limits.allow_links_outside_folder,
+                  "read buffers and images that symbolic links in the rig's folder lead outside it (refused by default)");
     root.add_option("--tags-out", o->tags_out, "also write the analysis (vowel stress tags) as JSON");
     root.add_option("--schedule-out", o->schedule_out, "also write the schedule as JSON, to edit and re-bake with `promanim bake`");
     root.add_option("--report", o->report, "also write a self-contained HTML review page of the analysis and schedule");

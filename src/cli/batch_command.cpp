@@ -28,6 +28,7 @@ struct BatchCliOptions {
     std::uint64_t seed = 0;
     double fps = 0.0;
     bool fail_fast = false, skip_existing = false, force = false, no_manifest = false, reports = false;
+    bool allow_links_outside_rig = false;
     bool machine_readable = false, quiet = false, list = false;
     CLI::Option* jobs_opt = nullptr;
     CLI::Option* seed_opt = nullptr;
@@ -215,6 +216,7 @@ int batch(const BatchCliOptions& o) {
         std::vector<std::filesystem::path> audio(o.inputs.begin(), o.inputs.end());
         all = jobs_from_audio_files(audio, out_dir, defaults);
     }
+    for (BatchJob& job : all) job.request.rig_limits.allow_links_outside_folder = o.allow_links_outside_rig;
     // Over the whole list, so every shard of a cluster run agrees on it.
     check_distinct_outputs(all);
     const Shard shard = parse_shard(o.shard);
@@ -306,6 +308,7 @@ Command add_batch_command(CLI::App& root) {
     o->jobs_opt = app->add_option("-j,--jobs", o->jobs, "jobs at once (default: the CPUs this process may use)")
                       ->check(CLI::Range(1u, 1024u));
     app->add_flag("--fail-fast", o->fail_fast, "after a failure, start no new job");
+    app->add_flag("--allow-links-outside-rig", o->allow_links_outside_rig, "read buffers and images that symbolic links in the rig's folder lead outside it (refused by default)");
     app->add_flag("--skip-existing", o->skip_existing, "skip every job whose output exists, without checking it");
     app->add_flag("--force", o->force, "redo jobs whose output is up to date (see docs/batch.md)");
     app->add_flag("--no-manifest", o->no_manifest, "write no OUT.promanim.json side-car (disables up-to-date checks)");

@@ -19,12 +19,13 @@ namespace {
 struct InitProfileOptions {
     std::string rig, output;
     bool quiet = false;
+    RigLimits limits;
 };
 
 int init_profile(const InitProfileOptions& o) {
     const std::filesystem::path rig_path(o.rig), out_path(o.output);
     check_output_path(out_path, {rig_path});
-    const RigDocument doc = read_rig(rig_path, RigLimits{});
+    const RigDocument doc = read_rig(rig_path, o.limits);
     const VrmInfo vrm = read_vrm_info(doc);
     const RigMap map = map_rig(doc.rig(), vrm);
     const std::string text = make_profile_json(doc.rig(), map, rig_path.filename().string());
@@ -52,6 +53,7 @@ Command add_init_profile_command(CLI::App& root) {
     auto* app = root.add_subcommand("init-profile", "write a starting profile mapped onto a rig (docs/rigs.md)");
     auto o = std::make_shared<InitProfileOptions>();
     app->add_option("--rig", o->rig, "character (.glb, .gltf or .vrm)")->required();
+    app->add_flag("--allow-links-outside-rig", o->limits.allow_links_outside_folder, "read buffers and images that symbolic links in the rig's folder lead outside it (refused by default)");
     app->add_option("-o,--output", o->output, "profile to write (JSON)")->required();
     app->add_flag("-q,--quiet", o->quiet, "print nothing but errors");
     return {app, [o] { return init_profile(*o); }};

@@ -1,12 +1,21 @@
 #include "common/temp_files.hpp"
 
+#include <fcntl.h>
 #include <limits.h>
 #include <pthread.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cctype>
+#include <cerrno>
 #include <cstring>
+#include <ctime>
+#include <fstream>
+#include <mutex>
+#include <optional>
+#include <set>
 
 namespace promanim {
 
@@ -75,6 +84,139 @@ void install_interrupt_cleanup() noexcept {
         if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
         ::sigaction(sig, &action, nullptr);
     }
+}
+
+namespace {
+
+std::string sanitised_host() {
+    char name[256] = {};
+    if (::gethostname(name, sizeof name - 1) != 0 || name[0] == '\0') return "host";
+    std::string host;
+    // '-' separates the fields of the name, so it becomes '_'; at most 32 characters keep the name
+    // well under NAME_MAX for long output names.
+    for (const char* c = name; *c != '\0' && host.size() < 32; ++c)
+        host.push_back(std::isalnum(static_cast<unsigned char>(*c)) || *c == '.' ? *c : '_');
+    return host;
+}
+
+std::string boot_id() {
+    std::ifstream in("/proc/sys/kernel/random/boot_id");
+    std::string id;
+    std::getline(in, id);
+    std::string hex;
+    for (const char c : id)
+        if (std::isxdigit(static_cast<unsigned char>(c)) && hex.size() < 8) hex.push_back(c);
+    return hex.size() == 8 ? hex : "00000000";
+}
+
+const std::string& owner_tag() {
+    static const std::string tag = sanitised_host() + "-" + boot_id();
+    return tag;
+}
+
+struct Owner {
+    std::string host, boot;
+    long pid = -1;
+};
+
+// Parses ".NAME.promanim-HOST-BOOT-PID-XXXXXX" (or an earlier version's ".NAME.promanim-XXXXXX").
+// Returns false for names that are not promanim temporary files at all.
+bool parse_temp_name(const std::string& name, std::optional<Owner>& owner) {
+    const std::string marker = ".promanim-";
+    const std::size_t at = name.rfind(marker);
+    if (name.empty() || name[0] != '.' || at == std::string::npos || at == 0) return false;
+    const std::string tail = name.substr(at + marker.size());
+    auto is_random = [](const std::string& x) {
+        if (x.size() != 6) return false;
+        for (const char c : x)
+            if (!std::isalnum(static_cast<unsigned char>(c))) return false;
+        return true;
+    };
+    owner.reset();
+    if (is_random(tail)) return true;  // an earlier version's name: no owner recorded
+    // From the right: XXXXXX, PID, BOOT; the rest is the host.
+    const std::size_t r = tail.rfind('-');
+    if (r == std::string::npos || !is_random(tail.substr(r + 1))) return false;
+    const std::size_t p = tail.rfind('-', r - 1);
+    if (p == std::string::npos || p == 0) return false;
+    const std::size_t b = tail.rfind('-', p - 1);
+    if (b == std::string::npos || b == 0) return false;
+    const std::string pid = tail.substr(p + 1, r - p - 1), boot = tail.substr(b + 1, p - b - 1);
+    if (pid.empty() || pid.size() > 9 || boot.size() != 8) return false;
+    for (const char c : pid)
+        if (!std::isdigit(static_cast<unsigned char>(c))) return false;
+    Owner o;
+    o.host = tail.substr(0, b);
+    o.boot = boot;
+    o.pid = std::stol(pid);
+    owner = o;
+    return true;
+}
+
+bool owner_is_gone(const std::optional<Owner>& owner, const struct stat& st) {
+    if (owner && owner->host + "-" + owner->boot == owner_tag()) {
+        // This host, this boot: the pid says it. A pid in use again (or ours) is not proof: wait.
+        if (owner->pid == static_cast<long>(::getpid())) return false;
+        return ::kill(static_cast<pid_t>(owner->pid), 0) != 0 && errno == ESRCH;
+    }
+    if (owner && owner->host == owner_tag().substr(0, owner_tag().rfind('-'))) return true;  // earlier boot
+    // Another host, or no owner recorded: the lock is free (checked by the caller) and it is old.
+    return std::difftime(std::time(nullptr), st.st_mtime) > kForeignStaleSeconds;
+}
+
+}  // namespace
+
+std::string temp_file_prefix(const std::filesystem::path& output) {
+    return "." + output.filename().string() + ".promanim-" + owner_tag() + "-" + std::to_string(::getpid()) + "-";
+}
+
+bool lock_temp_file(int fd) noexcept {
+    struct flock lock {};
+    lock.l_type = F_WRLCK;
+    lock.l_whence = SEEK_SET;  // l_start = l_len = 0: the whole file
+    return ::fcntl(fd, F_OFD_SETLK, &lock) == 0;
+}
+
+std::vector<std::string> remove_stale_temp_files(const std::filesystem::path& folder) {
+    std::vector<std::string> removed;
+    std::error_code ec;
+    const std::filesystem::path dir = folder.empty() ? std::filesystem::path(".") : folder;
+    std::vector<std::string> candidates;
+    for (std::filesystem::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+        std::optional<Owner> owner;
+        const std::string name = it->path().filename().string();
+        if (parse_temp_name(name, owner)) candidates.push_back(name);
+    }
+    for (const std::string& name : candidates) {
+        std::optional<Owner> owner;
+        parse_temp_name(name, owner);
+        const std::filesystem::path path = dir / name;
+        const int fd = ::open(path.c_str(), O_RDWR | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+        if (fd < 0) continue;
+        struct stat st {};
+        // Holding the lock while deciding and unlinking: a live writer holds it, so it cannot be
+        // taken from under one; the name must still be the inode we locked.
+        if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && lock_temp_file(fd) && owner_is_gone(owner, st)) {
+            struct stat now {};
+            if (::lstat(path.c_str(), &now) == 0 && now.st_dev == st.st_dev && now.st_ino == st.st_ino &&
+                ::unlink(path.c_str()) == 0)
+                removed.push_back(name);
+        }
+        ::close(fd);
+    }
+    return removed;
+}
+
+void remove_stale_temp_files_once(const std::filesystem::path& folder) {
+    static std::mutex mutex;
+    static std::set<std::string> done;
+    std::error_code ec;
+    const std::string key = std::filesystem::weakly_canonical(folder.empty() ? "." : folder, ec).string();
+    {
+        const std::lock_guard<std::mutex> lock(mutex);
+        if (!done.insert(key).second) return;
+    }
+    (void)remove_stale_temp_files(folder);
 }
 
 InterruptBlocker::InterruptBlocker() noexcept {

@@ -29,10 +29,11 @@ struct RigDocument::Source {
     std::vector<std::optional<Bytes>> external_images;
 };
 
-// Checks a relative URI from an untrusted rig and returns the path it names inside `folder`.
-// Refuses absolute paths, '..' components, schemes other than data: and percent-decodes.
-std::filesystem::path resolve_relative_uri(const std::filesystem::path& folder, const std::string& uri,
-                                           const std::string& what, const std::filesystem::path& rig_path);
+// Checks the text of a relative URI from an untrusted rig and returns the relative path it names.
+// Refuses absolute paths, '..' components, schemes other than data: and percent-decodes. Where the
+// path really leads (symlinks) is checked when the file is opened (read_rig.cpp, read_beneath).
+std::filesystem::path relative_uri_path(const std::string& uri, const std::string& what,
+                                        const std::filesystem::path& rig_path);
 
 // Decodes `data:[mime];base64,...`; returns empty optional if the URI is not a data URI; throws if it
 // is one but is not valid base64.

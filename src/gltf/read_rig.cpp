@@ -2,9 +2,16 @@
 // never reach outside the rig's folder and no path is shell-expanded), then hands tinygltf a copy of
 // the JSON whose buffers point at those bytes, and builds the project's Rig view from tinygltf's model.
 // The original JSON and bytes are kept untouched for the writer.
+#include <fcntl.h>
+#include <linux/openat2.h>
+#include <sys/stat.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
 #include <cctype>
+#include <cerrno>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -30,23 +37,110 @@ using json = nlohmann::ordered_json;
     throw Error(ErrorKind::Rig, rig.string() + ": " + problem);
 }
 
+// Reads the whole of an open file, refusing one over max_bytes. `shown` names it in messages.
+Bytes read_open_file(int fd, const std::filesystem::path& shown, std::uint64_t max_bytes,
+                     const std::filesystem::path& rig, const std::string& what) {
+    struct stat st {};
+    if (::fstat(fd, &st) != 0) fail(rig, "cannot read the size of " + what + " " + shown.string());
+    if (S_ISDIR(st.st_mode)) fail(rig, what + " " + shown.string() + " is a directory");
+    if (!S_ISREG(st.st_mode)) fail(rig, what + " " + shown.string() + " is not a regular file");
+    const auto size = static_cast<std::uint64_t>(st.st_size);
+    if (size > max_bytes)
+        fail(rig, what + " " + shown.string() + " is " + std::to_string(size) + " bytes, over the limit of " +
+                      std::to_string(max_bytes) + " (raise it with --max-rig-bytes)");
+    Bytes bytes(static_cast<std::size_t>(size));
+    std::size_t done = 0;
+    while (done < bytes.size()) {
+        const ssize_t n = ::read(fd, bytes.data() + done, bytes.size() - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) fail(rig, "read error in " + what + " " + shown.string());
+        done += static_cast<std::size_t>(n);
+    }
+    return bytes;
+}
+
+// Closes a descriptor when it goes out of scope.
+struct FileDescriptor {
+    int fd = -1;
+    explicit FileDescriptor(int f) : fd(f) {}
+    ~FileDescriptor() {
+        if (fd >= 0) ::close(fd);
+    }
+    FileDescriptor(const FileDescriptor&) = delete;
+    FileDescriptor& operator=(const FileDescriptor&) = delete;
+};
+
 Bytes read_file(const std::filesystem::path& path, std::uint64_t max_bytes, const std::filesystem::path& rig,
                 const std::string& what) {
+    const FileDescriptor file(::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY));
+    if (file.fd < 0) {
+        if (errno == ENOENT || errno == ENOTDIR) fail(rig, what + " " + path.string() + " not found");
+        fail(rig, "cannot open " + what + " " + path.string() + ": " + std::strerror(errno));
+    }
+    return read_open_file(file.fd, path, max_bytes, rig, what);
+}
+
+// Where a path inside the rig's folder really leads, for messages (symlinks resolved as far as they exist).
+std::string real_destination(const std::filesystem::path& path) {
     std::error_code ec;
-    const auto status = std::filesystem::status(path, ec);
-    if (ec || !std::filesystem::exists(status)) fail(rig, what + " " + path.string() + " not found");
-    if (std::filesystem::is_directory(status)) fail(rig, what + " " + path.string() + " is a directory");
-    const std::uintmax_t size = std::filesystem::file_size(path, ec);
-    if (ec) fail(rig, "cannot read the size of " + what + " " + path.string());
-    if (size > max_bytes)
-        fail(rig, what + " " + path.string() + " is " + std::to_string(size) + " bytes, over the limit of " +
-                      std::to_string(max_bytes) + " (raise it with --max-rig-bytes)");
-    std::ifstream in(path, std::ios::binary);
-    if (!in) fail(rig, "cannot open " + what + " " + path.string());
-    Bytes bytes(static_cast<std::size_t>(size));
-    in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size));
-    if (static_cast<std::uintmax_t>(in.gcount()) != size) fail(rig, "read error in " + what + " " + path.string());
-    return bytes;
+    const std::filesystem::path real = std::filesystem::weakly_canonical(path, ec);
+    return ec ? path.string() : real.string();
+}
+
+// Whether `inner` is `folder` or lies below it (both canonical).
+bool lies_beneath(const std::filesystem::path& inner, const std::filesystem::path& folder) {
+    auto f = folder.begin();
+    auto i = inner.begin();
+    for (; f != folder.end(); ++f, ++i) {
+        if (f->empty()) continue;  // the trailing "" of "dir/"
+        if (i == inner.end() || *i != *f) return false;
+    }
+    return true;
+}
+
+// Reads a file a URI names, beside the rig. The URI's text was already checked (no scheme, no absolute
+// path, no ".."), but a symlink in the rig's folder can still lead anywhere: rigs arrive as unpacked
+// archives from other people, and a render farm that returns outputs would hand back any file the
+// link reaches (/etc/passwd as a "texture"). So the file is opened with openat2(RESOLVE_BENEATH),
+// which refuses any resolution that leaves the folder at the moment of the open (nothing can swap a
+// link between a check and the read); where openat2 is unavailable (kernels before 5.6, seccomp
+// filters), the real path of the opened descriptor is checked instead. Symlinks that stay inside the
+// folder are followed as usual. `allow_outside` (--allow-links-outside-rig) opens the path as given.
+Bytes read_beneath(const std::filesystem::path& folder, const std::filesystem::path& relative,
+                   const std::string& uri, std::uint64_t max_bytes, const std::filesystem::path& rig,
+                   const std::string& what, bool allow_outside) {
+    const std::filesystem::path full = folder / relative;
+    if (allow_outside) return read_file(full, max_bytes, rig, what);
+    auto escapes = [&] {
+        fail(rig, what + " URI \"" + uri + "\" leads outside the rig's folder, to " + real_destination(full) +
+                      " (through a symbolic link); refused (--allow-links-outside-rig reads it anyway)");
+    };
+    const std::filesystem::path dir = folder.empty() ? std::filesystem::path(".") : folder;
+    const FileDescriptor dir_fd(::open(dir.c_str(), O_PATH | O_DIRECTORY | O_CLOEXEC));
+    if (dir_fd.fd < 0) fail(rig, "cannot open the rig's folder " + dir.string() + ": " + std::strerror(errno));
+    struct open_how how {};
+    how.flags = O_RDONLY | O_CLOEXEC | O_NOCTTY;
+    how.resolve = RESOLVE_BENEATH | RESOLVE_NO_MAGICLINKS;
+    int fd = static_cast<int>(::syscall(SYS_openat2, dir_fd.fd, relative.c_str(), &how, sizeof how));
+    if (fd < 0 && (errno == ENOSYS || errno == EPERM || errno == E2BIG)) {
+        // No openat2 here: open, then check where the descriptor really is.
+        fd = ::openat(dir_fd.fd, relative.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY);
+        if (fd >= 0) {
+            const FileDescriptor opened(fd);
+            std::error_code ec;
+            const auto real = std::filesystem::read_symlink("/proc/self/fd/" + std::to_string(fd), ec);
+            const auto root = std::filesystem::canonical(dir, ec);
+            if (ec || !lies_beneath(real, root)) escapes();
+            return read_open_file(fd, full, max_bytes, rig, what);
+        }
+    }
+    if (fd < 0) {
+        if (errno == EXDEV || errno == ELOOP) escapes();
+        if (errno == ENOENT || errno == ENOTDIR) fail(rig, what + " " + full.string() + " not found");
+        fail(rig, "cannot open " + what + " " + full.string() + ": " + std::strerror(errno));
+    }
+    const FileDescriptor opened(fd);
+    return read_open_file(fd, full, max_bytes, rig, what);
 }
 
 constexpr std::size_t kMaxJsonDepth = 512;
@@ -444,8 +538,8 @@ bool no_image_decoding(tinygltf::Image*, const int, std::string*, std::string*, 
 
 }  // namespace
 
-std::filesystem::path resolve_relative_uri(const std::filesystem::path& folder, const std::string& uri,
-                                           const std::string& what, const std::filesystem::path& rig_path) {
+std::filesystem::path relative_uri_path(const std::string& uri, const std::string& what,
+                                        const std::filesystem::path& rig_path) {
     // Percent-decoding first, so "%2e%2e/" cannot smuggle a parent reference past the check.
     std::string decoded;
     for (std::size_t i = 0; i < uri.size(); ++i) {
@@ -468,7 +562,7 @@ std::filesystem::path resolve_relative_uri(const std::filesystem::path& folder, 
         if (part == "..")
             fail(rig_path, what + " URI \"" + uri + "\" points outside the rig's folder (\"..\"); refused");
     if (decoded.find('\0') != std::string::npos) fail(rig_path, what + " URI contains a NUL byte");
-    return folder / relative;
+    return relative;
 }
 
 std::optional<Bytes> decode_data_uri(const std::string& uri, const std::string& what,
@@ -611,8 +705,10 @@ RigDocument read_rig(const std::filesystem::path& path, const RigLimits& limits)
             if (!b["uri"].is_string()) fail(path, what + " uri is not a string");
             const std::string uri = b["uri"].get<std::string>();
             data = decode_data_uri(uri, what, path);
-            if (!data) data = read_file(resolve_relative_uri(folder, uri, what, path),
-                                        limits.max_file_bytes - std::min(limits.max_file_bytes, total_bytes), path, what);
+            if (!data)
+                data = read_beneath(folder, relative_uri_path(uri, what, path), uri,
+                                    limits.max_file_bytes - std::min(limits.max_file_bytes, total_bytes), path, what,
+                                    limits.allow_links_outside_folder);
         } else if (i == 0 && bin) {
             data = *bin;
         } else if (b.contains("extensions") && b["extensions"].contains("EXT_meshopt_compression")) {
@@ -650,7 +746,8 @@ RigDocument read_rig(const std::filesystem::path& path, const RigLimits& limits)
             const std::string uri = images[i]["uri"].get<std::string>();
             const std::string what = "image " + std::to_string(i);
             if (!decode_data_uri(uri, what, path))
-                bytes = read_file(resolve_relative_uri(folder, uri, what, path), limits.max_file_bytes, path, what);
+                bytes = read_beneath(folder, relative_uri_path(uri, what, path), uri, limits.max_file_bytes,
+                                     path, what, limits.allow_links_outside_folder);
         }
         source->external_images.push_back(std::move(bytes));
     }

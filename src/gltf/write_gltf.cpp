@@ -13,6 +13,7 @@
 #include <map>
 
 #include "common/temp_files.hpp"
+#include "common/test_hooks.hpp"
 #include "gltf/glb_container.hpp"
 #include "gltf/gltf_source.hpp"
 #include "promanim/error.hpp"
@@ -186,7 +187,15 @@ struct PendingFile {
     std::filesystem::path final_path;
     std::filesystem::path temp_path;
     int slot = -1;  // in the interrupt handler's registry (common/temp_files.hpp) until renamed or removed
+    // Kept open, holding the writer's lock, until the file is renamed into place or removed: the lock
+    // tells the next run's cleaner that this file's owner is alive (common/temp_files.hpp).
+    int lock_fd = -1;
 };
+
+void release(PendingFile& f) {
+    if (f.lock_fd >= 0) ::close(f.lock_fd);
+    f.lock_fd = -1;
+}
 
 PendingFile write_temp(const std::filesystem::path& path, const std::uint8_t* data, std::size_t size) {
     std::filesystem::path folder = path.parent_path();
@@ -194,7 +203,9 @@ PendingFile write_temp(const std::filesystem::path& path, const std::uint8_t* da
     std::error_code ec;
     if (!std::filesystem::is_directory(folder, ec))
         fail(path, "output folder " + folder.string() + " does not exist");
-    std::string pattern = (folder / ("." + path.filename().string() + ".promanim-XXXXXX")).string();
+    // Temporary files that dead runs left in this folder go first (once per folder and process).
+    remove_stale_temp_files_once(folder);
+    std::string pattern = (folder / (temp_file_prefix(path) + "XXXXXX")).string();
     std::vector<char> name(pattern.begin(), pattern.end());
     name.push_back('\0');
     // SIGINT/SIGTERM must not leave the temporary file behind: it is registered with the interrupt
@@ -204,7 +215,10 @@ PendingFile write_temp(const std::filesystem::path& path, const std::uint8_t* da
     {
         const InterruptBlocker blocked;
         fd = ::mkstemp(name.data());
-        if (fd >= 0) slot = register_temp_file(name.data());
+        if (fd >= 0) {
+            (void)lock_temp_file(fd);  // a file system without locks still has the owner in the name
+            slot = register_temp_file(name.data());
+        }
     }
     if (fd < 0) fail(path, std::string("cannot create a file in ") + folder.string() + ": " + std::strerror(errno));
     const std::filesystem::path temp(name.data());
@@ -221,8 +235,16 @@ PendingFile write_temp(const std::filesystem::path& path, const std::uint8_t* da
         fail(path, problem + ": " + std::strerror(saved) + (saved == ENOSPC ? " (disk full)" : ""));
     };
     std::size_t done = 0;
+    const std::size_t half = size / 2;
+    bool stopped = false;
     while (done < size) {
-        const ssize_t n = ::write(fd, data + done, std::min<std::size_t>(size - done, 1 << 20));
+        if (!stopped && done >= half) {
+            stopped = true;
+            test_stop_point("writing");  // tests only (common/test_hooks.hpp): the file is half written
+        }
+        std::size_t chunk = std::min<std::size_t>(size - done, 1 << 20);
+        if (!stopped && done + chunk > half) chunk = half - done;  // up to the test point, then the rest
+        const ssize_t n = ::write(fd, data + done, chunk);
         if (n < 0) {
             if (errno == EINTR) continue;
             abandon("write failed");
@@ -234,13 +256,8 @@ PendingFile write_temp(const std::filesystem::path& path, const std::uint8_t* da
     const mode_t mask = ::umask(0);
     ::umask(mask);
     ::fchmod(fd, 0666 & ~mask);
-    if (::close(fd) != 0) {
-        const int saved = errno;
-        std::filesystem::remove(temp, ec);
-        unregister_temp_file(slot);
-        fail(path, std::string("closing failed: ") + std::strerror(saved) + (saved == ENOSPC ? " (disk full)" : ""));
-    }
-    return {path, temp, slot};
+    // fsync above reported any deferred write error; the descriptor stays open for its lock.
+    return {path, temp, slot, fd};
 }
 
 // Renames every temporary file into place, or removes them all if any step before failed.
@@ -257,14 +274,16 @@ public:
             if (std::rename(f.temp_path.c_str(), f.final_path.c_str()) != 0)
                 fail(f.final_path, std::string("cannot rename the finished file into place: ") + std::strerror(errno));
             unregister_temp_file(f.slot);
+            release(files_.front());
             files_.erase(files_.begin());
         }
     }
     ~Commit() {
         std::error_code ec;
-        for (const PendingFile& f : files_) {
+        for (PendingFile& f : files_) {
             std::filesystem::remove(f.temp_path, ec);
             unregister_temp_file(f.slot);
+            release(f);
         }
     }
 

@@ -11,6 +11,7 @@
 #include "promanim/profile.hpp"
 #include "promanim/report.hpp"
 #include "promanim/schedule.hpp"
+#include "common/test_hooks.hpp"
 #include "profile/json_reader.hpp"
 
 namespace promanim {
@@ -37,7 +38,8 @@ public:
     void lap(const char* stage) {
         const auto now = std::chrono::steady_clock::now();
         report_.stage_seconds.emplace_back(stage, std::chrono::duration<double>(now - last_).count());
-        last_ = now;
+        test_stop_point(stage);  // tests only (common/test_hooks.hpp); not counted in the next stage
+        last_ = std::chrono::steady_clock::now();
     }
 
 private:

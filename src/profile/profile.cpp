@@ -727,6 +727,24 @@ void check_profile_against_rig(const Profile& profile, const Rig& rig) {
     throw Error(ErrorKind::Profile, message);
 }
 
+std::string profile_to_json(const Profile& profile) {
+    json root = json::object();
+    for (const KeySpec& k : profile_schema()) {
+        json* node = &root;
+        std::string rest = k.path;
+        for (std::size_t dot; (dot = rest.find('.')) != std::string::npos; rest = rest.substr(dot + 1))
+            node = &(*node)[rest.substr(0, dot)];
+        (*node)[rest] = k.get(profile);
+    }
+    return root.dump(2) + "\n";
+}
+
+std::vector<ProfileKey> profile_keys() {
+    std::vector<ProfileKey> keys;
+    for (const KeySpec& k : profile_schema()) keys.push_back({k.path, type_name(k.type), k.min, k.max, k.choices});
+    return keys;
+}
+
 std::string reference_profile_json() {
     const Profile defaults;
     json root = json::object();

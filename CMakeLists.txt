@@ -18,6 +18,8 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(glm REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(CLI11 REQUIRED)
+# libmeshoptimizer-dev: the reference decoder for EXT_meshopt_compression animation data.
+find_package(meshoptimizer REQUIRED CONFIG)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 pkg_check_modules(SAMPLERATE REQUIRED IMPORTED_TARGET samplerate)

@@ -4,11 +4,12 @@
 audio:   0.05 s of a 440 Hz tone at 8 kHz in every container/encoding libsndfile reads, made with sox.
 rig:     ../shared/rigs/SimpleSkin.gltf when present, a minimal triangle .gltf, and small GLBs: the
          same triangle, and a skinned triangle with morph targets (targetNames), a STEP, a LINEAR and a
-         CUBICSPLINE animation and a sparse accessor, so every branch of the reader has a start.
+         CUBICSPLINE animation and a sparse accessor, so every branch of the reader has a start; and a
+         .gltf whose clip is EXT_meshopt_compression-coded (NONE and EXPONENTIAL filters).
 profile: profiles/*.json and hand-written profiles using each controller form.
 schedule: what --schedule-out writes for 6 s of the example (needs a built promanim) and a 2 s cut of it.
 """
-import base64, json, os, shutil, struct, subprocess, sys
+import base64, json, math, os, shutil, struct, subprocess, sys
 
 here = os.path.dirname(os.path.abspath(__file__))
 root = os.path.dirname(here)
@@ -140,6 +141,70 @@ vrm = json.loads(json.dumps(rig))
 vrm["extensionsUsed"] = ["VRM"]
 vrm["extensions"] = {"VRM": {"specVersion": "0.0", "humanoid": {"humanBones": [{"bone": "head", "node": 2}]}}}
 out("rig", "tiny.vrm", glb(vrm, bytes(b)))
+
+# A meshopt-compressed clip (EXT_meshopt_compression, as gltfpack/glTF-Transform write animations):
+# times in a plain view, rotations attribute-coded (filter NONE), translations through the
+# EXPONENTIAL filter, a fallback buffer without data. The attribute stream uses only raw-byte groups
+# (header bits 3), the simplest valid bitstream of the extension's Appendix A.
+def meshopt_attributes(data, count, stride):
+    out = bytearray([0xA0])
+    block = min((8192 // stride) & ~15, 256)
+    last = bytes(data[0:stride])
+    at = 0
+    while at < count:
+        n = min(count - at, block)
+        groups = (n + 15) // 16
+        for k in range(stride):
+            header = bytearray((groups + 3) // 4)
+            for g in range(groups):
+                header[g // 4] |= 3 << ((g % 4) * 2)
+            out += header
+            prev = last[k]
+            for i in range(groups * 16):
+                v = data[(at + i) * stride + k] if i < n else prev
+                d = (v - prev) & 0xFF
+                out.append(((d << 1) & 0xFF) ^ (0xFF if d & 0x80 else 0))
+                prev = v
+        last = bytes(data[(at + n - 1) * stride:(at + n) * stride])
+        at += n
+    tail = max(stride, 32)
+    return bytes(out + bytes(tail - stride) + bytes(data[0:stride]))
+
+def exponential(values, e=-16):
+    return b"".join(struct.pack("<I", ((e & 0xFF) << 24) | (int(round(v * 2 ** -e)) & 0xFFFFFF)) for v in values)
+
+keys = 20
+mo_times = floats(*[k / 10 for k in range(keys)])
+mo_rot = b"".join(struct.pack("<4h", 0, int(12000 * math.sin(k / 3)), 0, 32767) for k in range(keys))
+mo_trans = exponential([c for k in range(keys) for c in (0.01 * k, 1.0, -0.02 * k)])
+mo_rot_packed = meshopt_attributes(mo_rot, keys, 8)
+mo_trans_packed = meshopt_attributes(mo_trans, keys, 12)
+mo_bin = mo_times + mo_rot_packed + b"\0" * (-len(mo_rot_packed) % 4) + mo_trans_packed
+mo_trans_at = len(mo_times) + len(mo_rot_packed) + (-len(mo_rot_packed) % 4)
+meshopt = {
+    "asset": {"version": "2.0"}, "extensionsUsed": ["EXT_meshopt_compression"],
+    "extensionsRequired": ["EXT_meshopt_compression"],
+    "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"name": "Head"}],
+    "buffers": [{"byteLength": len(mo_bin), "uri": "data:application/octet-stream;base64," +
+                 base64.b64encode(mo_bin).decode()},
+                {"byteLength": keys * 20, "extensions": {"EXT_meshopt_compression": {"fallback": True}}}],
+    "bufferViews": [
+        {"buffer": 0, "byteLength": len(mo_times)},
+        {"buffer": 1, "byteLength": keys * 8, "extensions": {"EXT_meshopt_compression": {
+            "buffer": 0, "byteOffset": len(mo_times), "byteLength": len(mo_rot_packed), "byteStride": 8,
+            "count": keys, "mode": "ATTRIBUTES"}}},
+        {"buffer": 1, "byteOffset": keys * 8, "byteLength": keys * 12, "extensions": {"EXT_meshopt_compression": {
+            "buffer": 0, "byteOffset": mo_trans_at, "byteLength": len(mo_trans_packed), "byteStride": 12,
+            "count": keys, "mode": "ATTRIBUTES", "filter": "EXPONENTIAL"}}}],
+    "accessors": [{"bufferView": 0, "componentType": 5126, "count": keys, "type": "SCALAR", "min": [0],
+                   "max": [(keys - 1) / 10]},
+                  {"bufferView": 1, "componentType": 5122, "normalized": True, "count": keys, "type": "VEC4"},
+                  {"bufferView": 2, "componentType": 5126, "count": keys, "type": "VEC3"}],
+    "animations": [{"name": "nod", "samplers": [{"input": 0, "output": 1}, {"input": 0, "output": 2}],
+                    "channels": [{"sampler": 0, "target": {"node": 0, "path": "rotation"}},
+                                 {"sampler": 1, "target": {"node": 0, "path": "translation"}}]}],
+}
+out("rig", "meshopt_anim.gltf", json.dumps(meshopt, indent=1))
 
 # --- profile ---
 for name in sorted(os.listdir(os.path.join(root, "profiles"))):

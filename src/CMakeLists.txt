@@ -36,6 +36,7 @@ add_library(promanim_core STATIC
   bake/reduce_keys.cpp
   gltf/glb_container.cpp
   gltf/read_rig.cpp
+  gltf/meshopt_views.cpp
   gltf/write_gltf.cpp
   pipeline/run_pipeline.cpp
   report/render_report.cpp
@@ -52,7 +53,10 @@ target_compile_options(promanim_core PRIVATE ${PROMANIM_WARNINGS})
 target_compile_definitions(promanim_core PUBLIC PROMANIM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(promanim_core
   PUBLIC glm::glm
-  PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json Eigen3::Eigen PkgConfig::SNDFILE PkgConfig::SAMPLERATE)
+  PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json Eigen3::Eigen PkgConfig::SNDFILE PkgConfig::SAMPLERATE
+          # Only gltf/meshopt_views.cpp includes meshoptimizer.h (whose API macro defaults to nothing), so
+          # the library is linked without its usage requirements: they would change every file's flags.
+          $<LINK_ONLY:meshoptimizer::meshoptimizer>)
 
 # The analysis stage's signal loops are worth -O3 (loop vectorization and unrolling; no change to
 # floating-point semantics, so the output is the same bits as at -O2); docs/analysis.md "Speed" has

@@ -24,7 +24,10 @@ target_compile_definitions(promanim_tests PRIVATE
   PROMANIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PROMANIM_EXE="$<TARGET_FILE:promanim>"
   PROMANIM_MAKE_RIG_EXE="$<TARGET_FILE:promanim-make-rig>")
-target_link_libraries(promanim_tests PRIVATE promanim_allocator promanim_core Catch2::Catch2 nlohmann_json::nlohmann_json Eigen3::Eigen)
+# meshoptimizer: test_gltf.cpp encodes compressed animations to check the reader decodes them (linked
+# only, as in src/: the header needs none of the target's definitions).
+target_link_libraries(promanim_tests PRIVATE promanim_allocator promanim_core Catch2::Catch2 nlohmann_json::nlohmann_json Eigen3::Eigen
+  $<LINK_ONLY:meshoptimizer::meshoptimizer>)
 add_dependencies(promanim_tests promanim promanim-make-rig)
 
 # --warn NoTests: a ctest entry whose filter matches no test case fails instead of passing silently

@@ -4,9 +4,11 @@
 
 #include <cmath>
 #include <cstring>
+#include <glm/gtc/quaternion.hpp>
 #include <fstream>
 #include <set>
 
+#include <meshoptimizer.h>
 #include <nlohmann/json.hpp>
 
 #include "gltf/glb_container.hpp"
@@ -254,12 +256,6 @@ TEST_CASE("third-party rigs are read with their conventions", "[gltf]") {
     const Rig godette = read_rig(*shared / "rigs" / "Godette_vrm_v4.vrm", RigLimits{}).rig();
     CHECK(godette.morph_target_users("blink_left").size() == 1);
 
-    // Meshopt-compressed clips cannot be sampled; the reader says so instead of failing.
-    const Rig packed = read_rig(*shared / "rigs" / "RobotExpressive_meshopt.glb", RigLimits{}).rig();
-    REQUIRE(packed.clips.size() == robot.clips.size());
-    bool any_unavailable = false;
-    for (const RigClip& c : packed.clips) any_unavailable |= c.unavailable_reason.has_value();
-    CHECK(any_unavailable);
 
     const Rig simple = read_rig(*shared / "rigs" / "SimpleSkin.gltf", RigLimits{}).rig();
     CHECK(simple.clips.size() == 1);
@@ -400,4 +396,254 @@ TEST_CASE("a failed write leaves no file behind", "[gltf]") {
                     Error);
     CHECK_THROWS_AS(write_animated_gltf(in, sample_tracks(in.rig()), WriteOptions{}, dir / "out.fbx"), Error);
     CHECK(fs::is_empty(dir.path()));
+}
+
+namespace {
+
+// A one-bone glTF whose rotation clip is stored as EXT_meshopt_compression does it for animations:
+// key times in a plain view, rotations as 16-bit normalised quaternions through the QUATERNION filter
+// and translations through the EXPONENTIAL filter, both attribute-coded into buffer 0, with a fallback
+// buffer 1 that holds no data. Returns the JSON and the exact values that were encoded.
+struct PackedClip {
+    json doc;
+    std::vector<float> times, rotations, translations;
+};
+
+constexpr std::size_t keys = 40;
+
+PackedClip packed_clip() {
+    PackedClip p;
+    for (std::size_t k = 0; k < keys; ++k) {
+        const float t = static_cast<float>(k) / 30.0f;
+        p.times.push_back(t);
+        const glm::quat q = glm::angleAxis(0.8f * std::sin(3.0f * t), glm::normalize(glm::vec3(0.3f, 1.0f, 0.2f)));
+        p.rotations.insert(p.rotations.end(), {q.x, q.y, q.z, q.w});
+        p.translations.insert(p.translations.end(), {0.1f * t, 1.5f + 0.02f * std::cos(t), -0.003f * t});
+    }
+    Bytes bin(keys * 4);
+    std::memcpy(bin.data(), p.times.data(), bin.size());
+    auto append_compressed = [&](const std::vector<std::uint8_t>& filtered, std::size_t stride) {
+        std::vector<unsigned char> encoded(meshopt_encodeVertexBufferBound(keys, stride));
+        encoded.resize(meshopt_encodeVertexBuffer(encoded.data(), encoded.size(), filtered.data(), keys, stride));
+        while (bin.size() % 4) bin.push_back(0);
+        const std::size_t offset = bin.size();
+        bin.insert(bin.end(), encoded.begin(), encoded.end());
+        return std::pair{offset, encoded.size()};
+    };
+    std::vector<std::uint8_t> quats(keys * 8), exps(keys * 12);
+    meshopt_encodeFilterQuat(quats.data(), keys, 8, 12, p.rotations.data());
+    meshopt_encodeFilterExp(exps.data(), keys, 12, 15, p.translations.data());
+    const auto [q_offset, q_length] = append_compressed(quats, 8);
+    const auto [t_offset, t_length] = append_compressed(exps, 12);
+    auto compressed = [](std::size_t offset, std::size_t length, std::size_t stride, const char* filter) {
+        return json{{"buffer", 0}, {"byteOffset", offset}, {"byteLength", length}, {"byteStride", stride},
+                    {"count", keys}, {"mode", "ATTRIBUTES"}, {"filter", filter}};
+    };
+    p.doc = {
+        {"asset", {{"version", "2.0"}}},
+        {"extensionsUsed", {"EXT_meshopt_compression"}},
+        {"extensionsRequired", {"EXT_meshopt_compression"}},
+        {"scene", 0},
+        {"scenes", json::array({json{{"nodes", {0}}}})},
+        {"nodes", json::array({json{{"name", "Bone"}}})},
+        {"buffers", json::array({json{{"byteLength", bin.size()}, {"uri", encode_data_uri(bin, "application/octet-stream")}},
+                                 json{{"byteLength", keys * 20},
+                                      {"extensions", {{"EXT_meshopt_compression", {{"fallback", true}}}}}}})},
+        {"bufferViews",
+         json::array({json{{"buffer", 0}, {"byteLength", keys * 4}},
+                      json{{"buffer", 1}, {"byteLength", keys * 8},
+                           {"extensions", {{"EXT_meshopt_compression", compressed(q_offset, q_length, 8, "QUATERNION")}}}},
+                      json{{"buffer", 1}, {"byteOffset", keys * 8}, {"byteLength", keys * 12},
+                           {"extensions", {{"EXT_meshopt_compression", compressed(t_offset, t_length, 12, "EXPONENTIAL")}}}}})},
+        {"accessors",
+         json::array({json{{"bufferView", 0}, {"componentType", 5126}, {"count", keys}, {"type", "SCALAR"},
+                           {"min", {p.times.front()}}, {"max", {p.times.back()}}},
+                      json{{"bufferView", 1}, {"componentType", 5122}, {"normalized", true}, {"count", keys}, {"type", "VEC4"}},
+                      json{{"bufferView", 2}, {"componentType", 5126}, {"count", keys}, {"type", "VEC3"}}})},
+        {"animations", json::array({json{{"name", "Turn"},
+                                         {"samplers", json::array({json{{"input", 0}, {"output", 1}}, json{{"input", 0}, {"output", 2}}})},
+                                         {"channels", json::array({json{{"sampler", 0}, {"target", {{"node", 0}, {"path", "rotation"}}}},
+                                                                   json{{"sampler", 1}, {"target", {{"node", 0}, {"path", "translation"}}}}})}}})},
+    };
+    return p;
+}
+
+// Angle between two rotations, degrees, whatever their sign (q and -q are the same rotation) and
+// length (quantised quaternions are unit only to their precision, and a dot product of 1 - 1e-4
+// would read as 0.8 deg).
+double angle_deg(const float* a, const float* b) {
+    double dot = 0.0, aa = 0.0, bb = 0.0;
+    for (int i = 0; i < 4; ++i) {
+        dot += double(a[i]) * b[i];
+        aa += double(a[i]) * a[i];
+        bb += double(b[i]) * b[i];
+    }
+    return 2.0 * std::acos(std::min(1.0, std::abs(dot) / std::sqrt(aa * bb))) * 180.0 / 3.14159265358979;
+}
+
+}  // namespace
+
+TEST_CASE("EXT_meshopt_compression animation data is decoded within its filters' quantisation", "[gltf]") {
+    test::TempDir dir("meshopt");
+    const PackedClip packed = packed_clip();
+    test::write_text(dir / "packed.gltf", packed.doc.dump());
+    const Rig rig = read_rig(dir / "packed.gltf", RigLimits{}).rig();
+    REQUIRE(rig.clips.size() == 1);
+    const RigClip& clip = rig.clips[0];
+    CHECK_FALSE(clip.unavailable_reason);
+    REQUIRE(clip.channels.size() == 2);
+    const ClipChannel& rotation = clip.channels[0];
+    const ClipChannel& translation = clip.channels[1];
+    CHECK(rotation.times == packed.times);  // a plain view: exact
+    REQUIRE(rotation.values.size() == packed.rotations.size());
+    // 12-bit quaternion components: about 1/(2^11 sqrt 2) per component, well under 0.1 deg.
+    for (std::size_t k = 0; k < packed.times.size(); ++k)
+        CHECK(angle_deg(&rotation.values[4 * k], &packed.rotations[4 * k]) < 0.1);
+    REQUIRE(translation.values.size() == packed.translations.size());
+    // A 15-bit mantissa with one exponent per vector: error below 2^-14 of the vector's largest component.
+    for (std::size_t k = 0; k < packed.times.size(); ++k) {
+        const float* want = &packed.translations[3 * k];
+        const double scale = std::max({std::abs(want[0]), std::abs(want[1]), std::abs(want[2])});
+        for (std::size_t c = 0; c < 3; ++c)
+            CHECK(std::abs(translation.values[3 * k + c] - want[c]) <= scale / 16384.0);
+    }
+}
+
+TEST_CASE("hostile EXT_meshopt_compression views are refused naming the file and the view", "[gltf]") {
+    test::TempDir dir("meshopt-bad");
+    int n = 0;
+    auto expect = [&](auto&& edit, const std::string& phrase) {
+        json doc = packed_clip().doc;
+        edit(doc["bufferViews"][1]["extensions"]["EXT_meshopt_compression"], doc);
+        const fs::path file = dir / ("bad" + std::to_string(n++) + ".gltf");
+        test::write_text(file, doc.dump());
+        INFO(phrase);
+        expect_rig_error(file, "buffer view 1 (EXT_meshopt_compression)");
+        expect_rig_error(file, phrase);
+    };
+    expect([](json& e, json&) { e["byteStride"] = 6; }, "byteStride 6 is not a multiple of 4");
+    expect([](json& e, json&) { e["byteStride"] = 12; }, "byteStride 12 is not 8, as filter QUATERNION requires");
+    expect([](json& e, json&) { e["byteStride"] = 260; e["filter"] = "NONE"; }, "byteStride 260 is not a multiple of 4");
+    expect([](json& e, json&) { e["byteStride"] = 0; e["filter"] = "NONE"; }, "byteStride 0");
+    expect([](json& e, json&) { e["count"] = 41; }, "count 41 times byteStride 8 is not the view's byteLength 320");
+    expect([](json& e, json&) { e["count"] = 18446744073709551615ull; }, "is not the view's byteLength");
+    expect([](json& e, json&) { e["count"] = -1; }, "\"count\" is not a non-negative integer");
+    expect([](json& e, json&) { e.erase("count"); }, "has no \"count\"");
+    expect([](json& e, json&) { e["mode"] = "PACKED"; }, "mode \"PACKED\" is not ATTRIBUTES");
+    expect([](json& e, json&) { e["mode"] = 0; }, "\"mode\" is not a string");
+    expect([](json& e, json&) { e["filter"] = "WAVELET"; }, "filter \"WAVELET\" is not NONE");
+    expect([](json& e, json&) { e["mode"] = "TRIANGLES"; e["byteStride"] = 4; }, "filter QUATERNION is only allowed with mode ATTRIBUTES");
+    expect([](json& e, json&) { e["filter"] = "OCTAHEDRAL"; e["byteStride"] = 12; }, "byteStride 12 is not 4 or 8");
+    expect([](json&, json& doc) { doc["bufferViews"][1]["byteStride"] = 16; }, "differs from the view's own byteStride 16");
+    expect([](json& e, json&) { e["byteLength"] = 1000000; }, "points past the end of buffer 0");
+    expect([](json& e, json&) { e["buffer"] = 1; }, "names buffer 1, which holds no data");
+    // A bitstream meshoptimizer rejects: the right length, but not its header.
+    expect([](json& e, json&) { e["byteOffset"] = 0; }, "not a valid meshopt bitstream");
+    expect([](json& e, json&) { e["byteLength"] = 20; }, "not a valid meshopt bitstream");
+
+    // The decoded bytes count against the rig size limit.
+    test::write_text(dir / "ok.gltf", packed_clip().doc.dump());
+    RigLimits tight;
+    // The file and its fallback buffer's declared 800 bytes fit; the 800 decoded bytes on top do not.
+    tight.max_file_bytes = fs::file_size(dir / "ok.gltf") + 800 + 400;
+    REQUIRE_NOTHROW(read_rig(dir / "ok.gltf", RigLimits{}));
+    try {
+        read_rig(dir / "ok.gltf", tight);
+        FAIL("the decoded size was not capped");
+    } catch (const Error& e) {
+        CHECK_THAT(e.what(), Catch::Contains("--max-rig-bytes"));
+    }
+    // From the command line: exit 4 and the message.
+    json doc = packed_clip().doc;
+    doc["bufferViews"][1]["extensions"]["EXT_meshopt_compression"]["filter"] = "WAVELET";
+    test::write_text(dir / "cli.gltf", doc.dump());
+    const auto run = test::run_promanim({"inspect", (dir / "cli.gltf").string()});
+    CHECK(run.exit_code == 4);
+    CHECK_THAT(run.err, Catch::Contains("cli.gltf: buffer view 1 (EXT_meshopt_compression): filter \"WAVELET\""));
+}
+
+TEST_CASE("RobotExpressive_meshopt's clips decode to its uncompressed twin's keys", "[gltf]") {
+    PROMANIM_REQUIRE_SHARED();
+    const auto shared = test::shared_dir();
+    const Rig robot = read_rig(*shared / "rigs" / "RobotExpressive.glb", RigLimits{}).rig();
+    const Rig packed = read_rig(*shared / "rigs" / "RobotExpressive_meshopt.glb", RigLimits{}).rig();
+    REQUIRE(packed.clips.size() == 14);
+    REQUIRE(packed.clips.size() == robot.clips.size());
+    double worst_angle = 0.0, worst_offset = 0.0, worst_weight = 0.0;
+    for (std::size_t c = 0; c < robot.clips.size(); ++c) {
+        const RigClip& a = robot.clips[c];
+        const RigClip& b = packed.clips[c];
+        INFO("clip " << a.name);
+        CHECK_FALSE(b.unavailable_reason);
+        CHECK(b.name == a.name);
+        CHECK(b.duration_s == a.duration_s);
+        REQUIRE(b.channels.size() == a.channels.size());
+        for (std::size_t i = 0; i < a.channels.size(); ++i) {
+            const ClipChannel& x = a.channels[i];
+            const ClipChannel& y = b.channels[i];
+            CHECK(y.node == x.node);
+            CHECK(y.path == x.path);
+            CHECK(y.step == x.step);
+            CHECK(y.times == x.times);  // key times are stored unfiltered: exact
+            REQUIRE(y.values.size() == x.values.size());
+            for (std::size_t k = 0; k < x.times.size(); ++k) {
+                const float* p = &x.values[k * x.components];
+                const float* q = &y.values[k * y.components];
+                if (x.path == TrackPath::Rotation) {
+                    worst_angle = std::max(worst_angle, angle_deg(p, q));
+                } else {
+                    // The EXPONENTIAL filter gives a vector one exponent: its error scales with the
+                    // vector's largest component.
+                    double scale = 1e-6;
+                    for (std::size_t j = 0; j < x.components; ++j) scale = std::max(scale, double(std::abs(p[j])));
+                    for (std::size_t j = 0; j < x.components; ++j) {
+                        const double d = std::abs(double(p[j]) - q[j]);
+                        if (x.path == TrackPath::Weights) worst_weight = std::max(worst_weight, d);
+                        else worst_offset = std::max(worst_offset, d / scale);
+                    }
+                }
+            }
+        }
+    }
+    INFO("worst rotation " << worst_angle << " deg, translation/scale " << worst_offset << " relative, weight " << worst_weight);
+    // glTF-Transform stored the rotations as 16-bit normalised quaternions through the QUATERNION filter
+    // (a component step of 1/32767: measured worst 0.0048 deg), translations and scales through the
+    // EXPONENTIAL filter with a 12-bit mantissa per vector (rounding: 2^-11 of the largest component,
+    // measured 4.8e-4) and the morph weights as plain floats (exact).
+    CHECK(worst_angle < 0.01);
+    CHECK(worst_offset < 1.0 / 1024.0);
+    CHECK(worst_weight == 0.0);
+}
+
+TEST_CASE("RobotExpressive_meshopt schedules and animates exactly like RobotExpressive", "[gltf][slow]") {
+    PROMANIM_REQUIRE_SHARED();
+    PROMANIM_REQUIRE_TOOL("gltf-validator");
+    const auto shared = test::shared_dir();
+    test::TempDir dir("meshopt-twin");
+    std::string schedules[2];
+    int i = 0;
+    for (const char* name : {"RobotExpressive", "RobotExpressive_meshopt"}) {
+        const fs::path rig = *shared / "rigs" / (std::string(name) + ".glb");
+        const fs::path out = dir / (std::string(name) + ".glb");
+        const fs::path schedule = dir / (std::string(name) + ".schedule.json");
+        const auto run = test::run_promanim({test::example_speech().string(), "--rig", rig.string(), "--profile",
+                                             (test::source_dir() / "tests" / "profiles" / (std::string(name) + ".json")).string(),
+                                             "-o", out.string(), "--schedule-out", schedule.string()});
+        INFO(run.err);
+        REQUIRE(run.exit_code == 0);
+        schedules[i++] = test::read_text(schedule);
+        if (std::string(name) == "RobotExpressive_meshopt") {
+            // The compressed twin's output adds no validator issue to its input's.
+            const std::set<std::string> before = validator_issues(rig);
+            for (const std::string& issue : validator_issues(out)) {
+                INFO("validator: " << issue);
+                CHECK(before.count(issue) == 1);
+            }
+        }
+    }
+    CHECK_FALSE(schedules[0].empty());
+    CHECK(schedules[0] == schedules[1]);
+    // The schedule plays the rig's own clips (the compressed ones are no longer skipped).
+    const json parsed = json::parse(schedules[1]);
+    CHECK_FALSE(parsed["clips"].empty());
 }

@@ -63,14 +63,20 @@ struct Rig {
     std::vector<std::string> extensions_used;
     std::vector<std::string> warnings;  // what the reader noticed and worked around
 
-    // First node with that exact name, or -1.
+    // First node with that exact name, or -1. "#12" (a '#' and only digits) is node 12 by index,
+    // for nodes whose name is missing or repeated (-1 when out of range).
     int find_node(const std::string& name) const;
+    // How a profile names the node: its name when find_node finds it by that name, else "#index".
+    std::string node_reference(int node) const;
     int find_clip(const std::string& name) const;
     // The node's rest-pose transform in scene space (its chain of rest TRS from the root).
     glm::mat4 rest_world_matrix(int node) const;
     // Nodes whose mesh has a morph target of that name, with the target's index.
     std::vector<std::pair<int, std::size_t>> morph_target_users(const std::string& target) const;
 };
+
+// The index a profile's "#12" names (a '#' and 1-10 digits), or empty for an ordinary name.
+std::optional<std::size_t> node_index_reference(const std::string& name);
 
 // Caps against hostile or broken files; each is overridable from the command line.
 struct RigLimits {

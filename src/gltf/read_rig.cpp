@@ -18,6 +18,7 @@
 
 #include "gltf/glb_container.hpp"
 #include "gltf/gltf_source.hpp"
+#include "gltf/meshopt_views.hpp"
 #include "promanim/error.hpp"
 
 namespace promanim {
@@ -126,8 +127,11 @@ struct ClipDataUnavailable {
 
 class AccessorReader {
 public:
-    AccessorReader(const tinygltf::Model& model, const std::filesystem::path& rig, std::uint64_t max_bytes)
-        : model_(model), rig_(rig), max_bytes_(max_bytes) {}
+    // `decoded` holds the EXT_meshopt_compression views that were decoded (those animations read);
+    // an accessor in any other compressed view has no data here.
+    AccessorReader(const tinygltf::Model& model, const std::filesystem::path& rig, std::uint64_t max_bytes,
+                   const DecodedViews& decoded)
+        : model_(model), rig_(rig), max_bytes_(max_bytes), decoded_(decoded) {}
 
     // Decodes an accessor of `components` per element to floats, applying glTF's normalisation rules
     // for integer rotations and weights (spec 3.11, animation samplers).
@@ -162,19 +166,28 @@ public:
         if (a.bufferView < 0 || static_cast<std::size_t>(a.bufferView) >= model_.bufferViews.size())
             fail(rig_, name + " refers to buffer view " + std::to_string(a.bufferView) + ", which does not exist");
         const tinygltf::BufferView& view = model_.bufferViews[static_cast<std::size_t>(a.bufferView)];
-        if (view.extensions.count("EXT_meshopt_compression"))
-            throw ClipDataUnavailable{name + " is stored in a meshopt-compressed buffer view"};
-        if (view.buffer < 0 || static_cast<std::size_t>(view.buffer) >= model_.buffers.size())
-            fail(rig_, "buffer view " + std::to_string(a.bufferView) + " refers to a missing buffer");
-        const tinygltf::Buffer& buffer = model_.buffers[static_cast<std::size_t>(view.buffer)];
+        // The view's bytes: decoded ones for a compressed view (exactly byteLength long, checked by
+        // the decoder), else the view's range of its buffer.
+        const std::uint8_t* view_data = nullptr;
+        if (view.extensions.count("EXT_meshopt_compression")) {
+            const auto it = decoded_.find(static_cast<std::size_t>(a.bufferView));
+            if (it == decoded_.end())
+                throw ClipDataUnavailable{name + " is stored in a meshopt-compressed buffer view"};
+            view_data = it->second.data();
+        } else {
+            if (view.buffer < 0 || static_cast<std::size_t>(view.buffer) >= model_.buffers.size())
+                fail(rig_, "buffer view " + std::to_string(a.bufferView) + " refers to a missing buffer");
+            const tinygltf::Buffer& buffer = model_.buffers[static_cast<std::size_t>(view.buffer)];
+            if (view.byteOffset > buffer.data.size() || view.byteLength > buffer.data.size() - view.byteOffset)
+                fail(rig_, "buffer view " + std::to_string(a.bufferView) + " points past the end of buffer " +
+                               std::to_string(view.buffer));
+            view_data = buffer.data.data() + view.byteOffset;
+        }
         const int comp_size = tinygltf::GetComponentSizeInBytes(static_cast<std::uint32_t>(a.componentType));
         const int comps = tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(a.type));
         if (comp_size <= 0 || comps <= 0) fail(rig_, name + " has an invalid component type or type");
         const std::size_t element = static_cast<std::size_t>(comp_size) * static_cast<std::size_t>(comps);
         const std::size_t stride = view.byteStride > 0 ? view.byteStride : element;
-        if (view.byteOffset > buffer.data.size() || view.byteLength > buffer.data.size() - view.byteOffset)
-            fail(rig_, "buffer view " + std::to_string(a.bufferView) + " points past the end of buffer " +
-                           std::to_string(view.buffer));
         // Checked without computing byteOffset + (count - 1) * stride + element, which a huge count
         // wraps around to a small number that passed the old check and let floats() read far past
         // the buffer (found by review while fuzzing; tests/data/fuzz-regressions/rig-count-wraps.gltf).
@@ -184,7 +197,7 @@ public:
             fail(rig_, name + " points past its buffer view " + std::to_string(a.bufferView) + " (" +
                            std::to_string(a.count) + " elements of " + std::to_string(element) + " bytes from byte " +
                            std::to_string(a.byteOffset) + ", the view has " + std::to_string(view.byteLength) + ")");
-        return {buffer.data.data() + view.byteOffset + a.byteOffset, stride};
+        return {view_data + a.byteOffset, stride};
     }
 
 private:
@@ -229,6 +242,7 @@ private:
     const tinygltf::Model& model_;
     const std::filesystem::path& rig_;
     std::uint64_t max_bytes_;
+    const DecodedViews& decoded_;
 };
 
 void read_nodes(const tinygltf::Model& model, Rig& rig) {
@@ -321,8 +335,25 @@ void read_meshes(const tinygltf::Model& model, Rig& rig) {
     }
 }
 
-void read_clips(const tinygltf::Model& model, Rig& rig, std::uint64_t max_bytes) {
-    const AccessorReader reader(model, rig.source, max_bytes);
+// The buffer views animation samplers read (inputs and outputs): the ones worth decoding when they
+// are compressed. Out-of-range indices are left to the reader, which names them.
+std::set<std::size_t> animation_views(const tinygltf::Model& model) {
+    std::set<std::size_t> views;
+    auto add = [&](int accessor) {
+        if (accessor < 0 || static_cast<std::size_t>(accessor) >= model.accessors.size()) return;
+        const int view = model.accessors[static_cast<std::size_t>(accessor)].bufferView;
+        if (view >= 0) views.insert(static_cast<std::size_t>(view));
+    };
+    for (const tinygltf::Animation& animation : model.animations)
+        for (const tinygltf::AnimationSampler& sampler : animation.samplers) {
+            add(sampler.input);
+            add(sampler.output);
+        }
+    return views;
+}
+
+void read_clips(const tinygltf::Model& model, Rig& rig, std::uint64_t max_bytes, const DecodedViews& decoded) {
+    const AccessorReader reader(model, rig.source, max_bytes, decoded);
     for (std::size_t a = 0; a < model.animations.size(); ++a) {
         const tinygltf::Animation& src = model.animations[a];
         RigClip clip;
@@ -388,7 +419,8 @@ void read_clips(const tinygltf::Model& model, Rig& rig, std::uint64_t max_bytes)
 
 // Structural checks tinygltf does not make, so broken files fail here with a clear message rather
 // than later in a viewer.
-void check_accessors(const tinygltf::Model& model, const std::filesystem::path& rig, std::uint64_t max_bytes) {
+void check_accessors(const tinygltf::Model& model, const std::filesystem::path& rig, std::uint64_t max_bytes,
+                     const DecodedViews& decoded) {
     // Every buffer view, referenced by an accessor or not: the writer rebases all of them when it
     // merges buffers into a GLB's BIN chunk and indexed its tables with "buffer" unchecked, so a
     // view naming buffer 99 read past them (tests/data/fuzz-regressions/rig-view-bad-buffer.gltf).
@@ -402,7 +434,7 @@ void check_accessors(const tinygltf::Model& model, const std::filesystem::path& 
             fail(rig, "buffer view " + std::to_string(v) + " points past the end of buffer " +
                           std::to_string(view.buffer));
     }
-    const AccessorReader reader(model, rig, max_bytes);
+    const AccessorReader reader(model, rig, max_bytes, decoded);
     for (std::size_t i = 0; i < model.accessors.size(); ++i) {
         if (model.accessors[i].bufferView < 0) continue;
         try {
@@ -520,10 +552,28 @@ std::string encode_data_uri(const Bytes& bytes, const std::string& mime) {
 RigDocument::RigDocument(Rig rig, std::shared_ptr<const Source> source)
     : rig_(std::move(rig)), source_(std::move(source)) {}
 
+std::optional<std::size_t> node_index_reference(const std::string& name) {
+    if (name.size() < 2 || name.size() > 11 || name[0] != '#') return std::nullopt;
+    std::size_t index = 0;
+    for (std::size_t i = 1; i < name.size(); ++i) {
+        if (!std::isdigit(static_cast<unsigned char>(name[i]))) return std::nullopt;
+        index = index * 10 + static_cast<std::size_t>(name[i] - '0');
+    }
+    return index;
+}
+
 int Rig::find_node(const std::string& name) const {
+    if (const auto index = node_index_reference(name))
+        return *index < nodes.size() ? static_cast<int>(*index) : -1;
     for (std::size_t i = 0; i < nodes.size(); ++i)
         if (nodes[i].name == name) return static_cast<int>(i);
     return -1;
+}
+
+std::string Rig::node_reference(int node) const {
+    const std::string& name = nodes[static_cast<std::size_t>(node)].name;
+    if (!name.empty() && find_node(name) == node) return name;
+    return "#" + std::to_string(node);
 }
 
 int Rig::find_clip(const std::string& name) const {
@@ -690,8 +740,13 @@ RigDocument read_rig(const std::filesystem::path& path, const RigLimits& limits)
     rig.extensions_used = model.extensionsUsed;
     read_nodes(model, rig);
     read_meshes(model, rig);
-    check_accessors(model, path, limits.max_file_bytes);
-    read_clips(model, rig, limits.max_file_bytes);
+    // Compressed animation data is decoded (mesh data is not: promanim never reads it, and the writer
+    // passes every view through as it was). Decoded bytes count against what is left of the size limit.
+    const DecodedViews decoded =
+        decode_meshopt_views(doc, source->buffers, animation_views(model),
+                             limits.max_file_bytes - std::min(limits.max_file_bytes, total_bytes), path);
+    check_accessors(model, path, limits.max_file_bytes, decoded);
+    read_clips(model, rig, limits.max_file_bytes, decoded);
     return RigDocument(std::move(rig), std::move(source));
 }
 

@@ -1,6 +1,7 @@
 // Scheduler: lip sync from the amplitude envelope (section 5.4) and spontaneous blinks (section 5.2).
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -340,6 +341,96 @@ TEST_CASE("brows rise on level 2 and 3 vowels by the same amount and frown on fa
     const auto frowns = std::count_if(mixed.begin(), mixed.end(), [](const BrowEvent& b) { return b.frown; });
     CHECK(frowns > 0);
     CHECK(frowns < static_cast<std::ptrdiff_t>(mixed.size()));
+}
+
+TEST_CASE("brows rise at a human rate: capped, refractory, the top-ranked accents and phrase starts", "[schedule]") {
+    // A minute of synthetic speech whose vowels carry distinct accent scores, so the rank is total.
+    SpeechAnalysis a = synthetic_speech(1.0, 21);
+    Random rng(5, "scores");
+    for (Vowel& v : a.vowels) {
+        v.prominence_score = rng.uniform(0.0, 4.0);
+        v.broadband_db = rng.uniform(-40.0, -20.0);
+    }
+    const BrowParams p;  // defaults: 12 per minute, 2 s apart
+    CHECK(p.max_per_minute == 12.0);
+    CHECK(p.refractory_s == 2.0);
+    const auto raises = schedule_brows(a, p);
+
+    // Every candidate with its rank key, as the scheduler documents it: level, +1 for the first
+    // candidate of a tone unit, then the accent score, then loudness.
+    struct Candidate {
+        double peak_s;
+        int rank;
+        double score, loudness;
+        bool operator>(const Candidate& o) const {
+            if (rank != o.rank) return rank > o.rank;
+            if (score != o.score) return score > o.score;
+            return loudness > o.loudness;
+        }
+    };
+    std::vector<Candidate> candidates;
+    int tone_unit = -1;
+    for (const Vowel& v : a.vowels) {
+        if (v.prominence < p.min_level) continue;
+        candidates.push_back({v.peak_s, v.prominence + (v.tone_unit != tone_unit ? 1 : 0), v.prominence_score, v.broadband_db});
+        tone_unit = v.tone_unit;
+    }
+    REQUIRE(candidates.size() > 30);  // the paper's rule would raise the brows on each of these
+    const double speech_s = a.vowels.back().offset_s - a.vowels.front().onset_s;
+    REQUIRE(speech_s > 55.0);
+
+    REQUIRE(raises.size() >= 8);
+    CHECK(raises.size() <= static_cast<std::size_t>(std::floor(12.0 * speech_s / 60.0)));
+    double min_gap = 1e9;
+    for (std::size_t i = 1; i < raises.size(); ++i) {
+        min_gap = std::min(min_gap, raises[i].peak_s - raises[i - 1].peak_s);
+        CHECK(raises[i].start_s >= raises[i - 1].end_s);
+    }
+    CHECK(min_gap >= p.refractory_s);
+
+    auto candidate_at = [&](double peak) {
+        const auto it = std::find_if(candidates.begin(), candidates.end(), [&](const Candidate& c) { return c.peak_s == peak; });
+        REQUIRE(it != candidates.end());
+        return *it;
+    };
+    std::vector<Candidate> chosen;
+    for (const BrowEvent& b : raises) chosen.push_back(candidate_at(b.peak_s));
+    // The best candidate of all is raised.
+    const Candidate best = *std::max_element(candidates.begin(), candidates.end(),
+                                             [](const Candidate& x, const Candidate& y) { return y > x; });
+    CHECK(std::any_of(chosen.begin(), chosen.end(), [&](const Candidate& c) { return c.peak_s == best.peak_s; }));
+    // A candidate left out that outranks a chosen raise was blocked by a raise ranked above it,
+    // within the refractory time.
+    const Candidate weakest = *std::min_element(chosen.begin(), chosen.end(),
+                                                [](const Candidate& x, const Candidate& y) { return y > x; });
+    std::size_t outranking = 0;
+    for (const Candidate& c : candidates) {
+        if (std::any_of(chosen.begin(), chosen.end(), [&](const Candidate& x) { return x.peak_s == c.peak_s; })) continue;
+        if (!(c > weakest)) continue;
+        ++outranking;
+        INFO("left out at " << c.peak_s);
+        CHECK(std::any_of(chosen.begin(), chosen.end(), [&](const Candidate& x) {
+            return x > c && std::abs(x.peak_s - c.peak_s) < p.refractory_s + p.rise_s + p.hold_s + p.fall_s;
+        }));
+    }
+    CHECK(outranking > 0);  // the refractory time did decide something
+    // Phrase starts rank a level up: most raises sit on level 3 or on a phrase's first accent.
+    std::size_t strong = 0;
+    for (const Candidate& c : chosen) strong += c.rank >= 3;
+    CHECK(strong == chosen.size());
+
+    // Without the cap and the refractory time, the paper's rate comes back.
+    BrowParams paper = p;
+    paper.max_per_minute = 0.0;
+    paper.refractory_s = 0.0;
+    CHECK(schedule_brows(a, paper).size() > 2 * raises.size());
+    // A tighter cap is obeyed in any 60 s of a longer file too.
+    const SpeechAnalysis ten = synthetic_speech(10.0, 22);
+    BrowParams six = p;
+    six.max_per_minute = 6.0;
+    const auto sparse = schedule_brows(ten, six);
+    for (std::size_t i = 0; i + 6 < sparse.size(); ++i) CHECK(sparse[i + 6].peak_s - sparse[i].peak_s >= 60.0);
+    CHECK(sparse.size() >= 40);
 }
 
 TEST_CASE("mouth shapes sit on every vowel scaled by prominence", "[schedule]") {

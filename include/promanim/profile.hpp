@@ -101,6 +101,10 @@ struct BrowParams {
     bool frowns = false;              // falling pitch frowns instead of raising (future work)
     double frown_slope_st_per_s = -15.0;  // F0 slope at or below which a vowel frowns; [-200, 0] st/s
     double rise_s = 0.12, hold_s = 0.15, fall_s = 0.35;  // [0.01, 2] s each
+    // People raise their brows occasionally, not on every accent (issue 12: 55 raises in 59 s before):
+    double max_per_minute = 12.0;     // raises per minute of speech, and in any 60 s; 0 = no cap; [0, 120]
+    double refractory_s = 2.0;        // least time from one raise's peak to the next; [0, 30] s
+    bool phrase_starts = true;        // a tone unit's first candidate ranks one level higher
 };
 
 struct MouthParams {

@@ -466,6 +466,12 @@ std::vector<KeySpec> make_schema() {
     num("brows.rise_s", [](Profile& p) -> double& { return p.brows.rise_s; }, "s", 0.01, 2, "time to the raised pose, ending at the vowel peak");
     num("brows.hold_s", [](Profile& p) -> double& { return p.brows.hold_s; }, "s", 0.01, 2, "time held raised");
     num("brows.fall_s", [](Profile& p) -> double& { return p.brows.fall_s; }, "s", 0.01, 2, "time to come back down");
+    num("brows.max_per_minute", [](Profile& p) -> double& { return p.brows.max_per_minute; }, "1/min", 0, 120,
+        "at most this many raises per minute of speech and in any 60 s, the highest-ranked kept (0: no cap)");
+    num("brows.refractory_s", [](Profile& p) -> double& { return p.brows.refractory_s; }, "s", 0, 30,
+        "least time between the peaks of two raises");
+    boolean("brows.phrase_starts", [](Profile& p) -> bool& { return p.brows.phrase_starts; },
+            "the first candidate vowel of each tone unit ranks as one level more prominent");
 
     boolean("mouth.enabled", [](Profile& p) -> bool& { return p.mouth.enabled; },
             "lay a mouth shape over the jaw at each vowel (section 5.4)");
@@ -677,7 +683,11 @@ void check_profile_against_rig(const Profile& profile, const Rig& rig) {
     std::vector<std::string> clip_names;
     for (const RigClip& c : rig.clips) clip_names.push_back(c.name);
     auto need_node = [&](const std::string& name, const std::string& path) {
-        if (rig.find_node(name) < 0)
+        if (const auto index = node_index_reference(name); index && *index >= rig.nodes.size())
+            problems.push_back(path + ": node index " + name + " is out of range (the rig has " +
+                               std::to_string(rig.nodes.size()) + " nodes, #0 to #" +
+                               std::to_string(rig.nodes.size() - 1) + ")");
+        else if (rig.find_node(name) < 0)
             problems.push_back(path + ": the rig has no node \"" + name + "\"" + suggestion(name, node_names));
     };
     auto need_clip = [&](const std::string& name, const std::string& path) {

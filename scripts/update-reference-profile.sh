@@ -21,6 +21,11 @@ exe="${PROMANIM:-build/src/promanim}"
   echo "units along the axis in the node's rest frame). The scheduler computes a value 0..1 that is mapped"
   echo "linearly onto [min, max]."
   echo
+  echo "Wherever a profile names a node (a controller's \`node\`, \`gestures.*.nodes\`, \`gaze.eyes\`,"
+  echo "\`gaze.head_node\`, \`gaze.points[].node\`, \`gestures.procedural_head.node\`), \`\"#12\"\` (a \`#\` and"
+  echo "only digits) is node 12 of the glTF \`nodes\` array: for nodes whose name is missing or repeated"
+  echo "(RobotExpressive's second \`Torso\`). An index outside the rig is an error naming the JSON path."
+  echo
   "$exe" reference-profile --markdown
 } > docs/profile.md
 echo "updated profiles/reference.json and docs/profile.md"

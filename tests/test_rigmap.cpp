@@ -4,7 +4,10 @@
 
 #include <set>
 
+#include <glm/gtc/quaternion.hpp>
 #include <nlohmann/json.hpp>
+
+#include "promanim/error.hpp"
 
 #include "promanim/profile.hpp"
 #include "promanim/rig.hpp"
@@ -178,6 +181,162 @@ TEST_CASE("unnamed joints are mapped by the skeleton's structure, or a note says
     CHECK(has_note(none, "too few for a humanoid"));
 }
 
+TEST_CASE("an unnamed humanoid facing +X is mapped by structure, sides from its toes, named by index", "[rigmap]") {
+    Rig rig = humanoid(std::vector<std::string>(19, ""));
+    // Toes forward (+Z in the skeleton's frame), then the whole character turned to face world +X:
+    // world x no longer tells left from right, the toes do.
+    for (const int foot : {15, 18}) {
+        RigNode toe;
+        toe.parent = foot;
+        toe.translation = {0, -0.05f, 0.12f};
+        toe.is_joint = true;
+        rig.nodes.push_back(toe);
+        rig.nodes[static_cast<std::size_t>(foot)].children.push_back(static_cast<int>(rig.nodes.size()) - 1);
+    }
+    rig.nodes[0].rotation = glm::angleAxis(glm::radians(90.0f), glm::vec3(0, 1, 0));
+    const RigMap map = map_rig(rig, VrmInfo{});
+    check_all_roles(rig, map, "structure");
+    CHECK(has_note(map, "left and right follow the toes"));
+    CHECK(has_note(map, "which has no name: the profile names it \"#6\""));
+
+    // The profile names every mapped node by index, and fits the rig.
+    const json profile = json::parse(make_profile_json(rig, map, "unnamed"));
+    CHECK(profile.at("gestures").at("head").at("nodes") == json::array({"#3", "#4"}));
+    CHECK(profile.at("gaze").at("head_node") == "#4");
+    CHECK(profile.at("gestures").at("arms").at("nodes").at(1) == "#6");
+    CHECK_NOTHROW(check_profile_against_rig(parse_profile(profile.dump(), "unnamed.json"), rig));
+}
+
+TEST_CASE("a profile names a node by index; out of range is a profile error naming the JSON path", "[rigmap]") {
+    const RigDocument doc = read_rig(test::bundled_rig(), RigLimits{});
+    const Rig& rig = doc.rig();
+    const int head = rig.find_node("Head");
+    REQUIRE(head >= 0);
+    CHECK(rig.find_node("#" + std::to_string(head)) == head);
+    CHECK(rig.node_reference(head) == "Head");
+    CHECK(rig.find_node("#" + std::to_string(rig.nodes.size())) == -1);
+    CHECK(rig.find_node("#") == -1);
+    CHECK(rig.find_node("#1x") == -1);
+    json p = json::parse(test::read_text(test::bundled_profile()));
+    p["gaze"]["head_node"] = "#" + std::to_string(head);
+    CHECK_NOTHROW(check_profile_against_rig(parse_profile(p.dump(), "p.json"), rig));
+    p["gaze"]["head_node"] = "#99999";
+    try {
+        check_profile_against_rig(parse_profile(p.dump(), "p.json"), rig);
+        FAIL("an out-of-range node index was accepted");
+    } catch (const Error& e) {
+        CHECK(e.kind() == ErrorKind::Profile);
+        CHECK_THAT(e.what(), Catch::Contains("gaze.head_node: node index #99999 is out of range (the rig has " +
+                                             std::to_string(rig.nodes.size()) + " nodes"));
+    }
+    // From the command line: exit 5, no output.
+    test::TempDir dir("nodeindex");
+    test::write_text(dir / "p.json", p.dump());
+    const auto run = test::run_promanim({test::example_speech().string(), "--rig", test::bundled_rig().string(),
+                                         "--profile", (dir / "p.json").string(), "-o", (dir / "out.glb").string()});
+    CHECK(run.exit_code == 5);
+    CHECK_THAT(run.err, Catch::Contains("gaze.head_node: node index #99999 is out of range"));
+    CHECK_FALSE(fs::exists(dir / "out.glb"));
+}
+
+TEST_CASE("face names: mesh affixes and Rocketbox side letters are read per mesh", "[rigmap]") {
+    const MeshFaceNames face = mesh_face_names({"h_expressions.LeyeClose_h", "h_expressions.ReyeClose_h",
+                                                "h_expressions.MouthOpen_h", "h_expressions.LLbrowUp_h",
+                                                "h_expressions.Lips_h"});
+    CHECK(face.prefix == "h_expressions.");
+    CHECK(face.suffix == "_h");
+    CHECK(face.keys == std::vector<std::string>{"eyeclose_l", "eyeclose_r", "mouthopen", "llbrowup", "lips"});
+    const MeshFaceNames teeth = mesh_face_names({"h_teeth.t_MouthOpen_h", "h_teeth.t_AE_AA_h", "h_teeth.Up_tg_h"});
+    CHECK(teeth.follower_keys == std::vector<std::string>{"mouthopen", "aeaa", ""});
+    // Not stripped: a shared word before '_' (not a namespace), a shared side, a single name.
+    CHECK(mesh_face_names({"Brow_Up", "Brow_Down", "Brow_Angry"}).keys ==
+          std::vector<std::string>{"browup", "browdown", "browangry"});
+    CHECK(mesh_face_names({"blink_L", "squint_L", "wide_L"}).keys ==
+          std::vector<std::string>{"blink_l", "squint_l", "wide_l"});
+    CHECK(mesh_face_names({"Face.jawOpen"}).keys == std::vector<std::string>{"facejawopen"});
+    // ARKit names are unchanged by the per-mesh reading.
+    CHECK(mesh_face_names({"eyeBlinkLeft", "eyeBlinkRight", "jawOpen"}).keys ==
+          std::vector<std::string>{"eyeblink_l", "eyeblink_r", "jawopen"});
+}
+
+TEST_CASE("face: VALID's Rocketbox shapes map to blinks, brows, jaw and vowels, the teeth following", "[rigmap]") {
+    PROMANIM_REQUIRE_SHARED();
+    const RigDocument doc = read_rig(*test::shared_dir() / "rigs" / "VALID_Asian_M_1_Casual.glb", RigLimits{});
+    const RigMap map = map_rig(doc.rig(), read_vrm_info(doc));
+    auto channels = [&](const std::string& key) {
+        std::vector<std::pair<std::string, double>> out;
+        for (const FaceChannel& c : face(map, key).channels) {
+            CHECK(c.kind == FaceChannel::Kind::Morph);
+            out.emplace_back(c.target, c.max);
+        }
+        return out;
+    };
+    using Channels = std::vector<std::pair<std::string, double>>;
+    CHECK(channels("blink_left") == Channels{{"h_expressions.LeyeClose_h", 1.0}});
+    CHECK(channels("blink_right") == Channels{{"h_expressions.ReyeClose_h", 1.0}});
+    CHECK(channels("brow_raise") == Channels{{"h_expressions.LbrowUp_h", 0.8}, {"h_expressions.RbrowUp_h", 0.8}});
+    CHECK(channels("brow_frown") == Channels{{"h_expressions.LbrowDown_h", 0.7}, {"h_expressions.RbrowDown_h", 0.7}});
+    CHECK(channels("jaw") == Channels{{"h_expressions.MouthOpen_h", 0.7}, {"h_teeth.t_MouthOpen_h", 0.7}});
+    CHECK(channels("viseme_aa") == Channels{{"h_expressions.AE_AA_h", 0.7}, {"h_teeth.t_AE_AA_h", 0.7}});
+    CHECK(channels("viseme_E") == Channels{{"h_expressions.Ax_E_h", 0.7}, {"h_teeth.t_Ax_E_h", 0.7}});
+    CHECK(channels("viseme_I") == Channels{{"h_expressions.TD_I_h", 0.7}, {"h_teeth.t_TD_I_h", 0.7}});
+    CHECK(channels("viseme_O") == Channels{{"h_expressions.AO_a_h", 0.7}, {"h_teeth.t_AO_a_h", 0.7}});
+    CHECK(channels("viseme_U") == Channels{{"h_expressions.UW_U_h", 0.7}, {"h_teeth.t_UW_U_h", 0.7}});
+    CHECK_FALSE(face(map, "jaw").fallback);
+    CHECK_THAT(face(map, "jaw").source, Catch::Contains("moving with it: h_teeth.t_MouthOpen_h on mesh \"h_TeethDown\""));
+    bool rocketbox = false, affixes = false;
+    for (const std::string& c : map.conventions) {
+        rocketbox |= c.find("Microsoft Rocketbox") != std::string::npos;
+        affixes |= c.find("prefix \"h_expressions.\", suffix \"_h\"") != std::string::npos;
+    }
+    CHECK(rocketbox);
+    CHECK(affixes);
+    // The skeleton maps by its (Mixamo-like) names.
+    for (const auto& [role, name] : {std::pair{Role::Hips, "Hips"}, {Role::Head, "Head"}, {Role::Neck, "Neck"},
+                                     {Role::UpperArmL, "LeftArm"}, {Role::HandR, "RightHand"}, {Role::EyeL, "LeftEye"}})
+        CHECK(map.node(role) == doc.rig().find_node(name));
+}
+
+TEST_CASE("the example animates VALID's face: blinks, brows, jaw and the teeth with it", "[rigmap][slow]") {
+    PROMANIM_REQUIRE_SHARED();
+    const fs::path rig = *test::shared_dir() / "rigs" / "VALID_Asian_M_1_Casual.glb";
+    test::TempDir dir("valid");
+    const auto init = test::run_promanim({"init-profile", "--rig", rig.string(), "-o", (dir / "p.json").string()});
+    INFO(init.err);
+    REQUIRE(init.exit_code == 0);
+    const auto run = test::run_promanim({test::example_speech().string(), "--rig", rig.string(), "--profile",
+                                         (dir / "p.json").string(), "-o", (dir / "out.glb").string()});
+    INFO(run.err);
+    REQUIRE(run.exit_code == 0);
+    const RigDocument out = read_rig(dir / "out.glb", RigLimits{});
+    const Rig& r = out.rig();
+    const int clip = r.find_clip("promanim");
+    REQUIRE(clip >= 0);
+    // The range over time of one target's weight in the baked clip.
+    auto range = [&](const std::string& node, const std::string& target) {
+        const int n = r.find_node(node);
+        REQUIRE(n >= 0);
+        const RigMesh& mesh = r.meshes[static_cast<std::size_t>(r.nodes[static_cast<std::size_t>(n)].mesh)];
+        const auto t = static_cast<std::size_t>(
+            std::find(mesh.target_names.begin(), mesh.target_names.end(), target) - mesh.target_names.begin());
+        REQUIRE(t < mesh.target_count);
+        float lo = 1.0f, hi = 0.0f;
+        for (const ClipChannel& ch : r.clips[static_cast<std::size_t>(clip)].channels)
+            if (ch.node == n && ch.path == TrackPath::Weights)
+                for (std::size_t k = 0; k < ch.times.size(); ++k) {
+                    lo = std::min(lo, ch.values[k * ch.components + t]);
+                    hi = std::max(hi, ch.values[k * ch.components + t]);
+                }
+        return hi - lo;
+    };
+    CHECK(range("H_DDS_HighRes", "h_expressions.LeyeClose_h") > 0.9f);
+    CHECK(range("H_DDS_HighRes", "h_expressions.ReyeClose_h") > 0.9f);
+    CHECK(range("H_DDS_HighRes", "h_expressions.LbrowUp_h") > 0.5f);
+    CHECK(range("H_DDS_HighRes", "h_expressions.MouthOpen_h") > 0.3f);
+    CHECK(range("h_TeethDown", "h_teeth.t_MouthOpen_h") > 0.3f);
+    CHECK(range("H_DDS_HighRes", "h_expressions.AE_AA_h") > 0.1f);
+}
+
 TEST_CASE("face: ARKit names and their _L/_R spellings", "[rigmap]") {
     CHECK(face_key("eyeBlinkLeft") == "eyeblink_l");
     CHECK(face_key("eyeBlink_L") == "eyeblink_l");
@@ -315,7 +474,8 @@ TEST_CASE("the profiles in tests/profiles load and fit their shared rigs", "[rig
                                        {"RobotExpressive_meshopt.json", "RobotExpressive_meshopt.glb"},
                                        {"Godette_vrm_v4.json", "Godette_vrm_v4.vrm"},
                                        {"Fox.json", "Fox.glb"},
-                                       {"SimpleSkin.json", "SimpleSkin.gltf"}}) {
+                                       {"SimpleSkin.json", "SimpleSkin.gltf"},
+                                       {"VALID_Asian_M_1_Casual.json", "VALID_Asian_M_1_Casual.glb"}}) {
         INFO(profile);
         const RigDocument doc = read_rig(*shared / "rigs" / rig, RigLimits{});
         CHECK_NOTHROW(check_profile_against_rig(load_profile(test::source_dir() / "tests" / "profiles" / profile), doc.rig()));
@@ -331,6 +491,7 @@ TEST_CASE("init-profile then the main command works on every shared rig and the 
         rigs.emplace_back(*shared / "rigs" / "Godette_vrm_v4.vrm", true);
         rigs.emplace_back(*shared / "rigs" / "Fox.glb", false);
         rigs.emplace_back(*shared / "rigs" / "SimpleSkin.gltf", false);
+        rigs.emplace_back(*shared / "rigs" / "VALID_Asian_M_1_Casual.glb", true);
     } else {
         WARN("../shared is absent: only the bundled rig is tested");
     }

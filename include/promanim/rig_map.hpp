@@ -42,6 +42,17 @@ Role role_of_joint_name(const JointName& name);
 // or "_r" ("eyeBlink_L", "EyeBlinkLeft", "eyeBlinkL" -> "eyeblink_l"; "viseme_aa" -> "visemeaa").
 std::string face_key(const std::string& target_name);
 
+// The morph target names of one mesh in canonical form, read together: affixes every name of the
+// mesh carries are dropped first ("h_expressions." and "_h" of "h_expressions.LeyeClose_h"), and a
+// leading L/R that has a twin on the mesh is a side ("LeyeClose" + "ReyeClose" -> "eyeclose_l").
+struct MeshFaceNames {
+    std::string prefix, suffix;              // the affixes dropped, or empty
+    std::vector<std::string> keys;           // face_key of each name (empty for an unnamed target)
+    std::vector<std::string> follower_keys;  // the key behind a 1-2 lower-case letter tag ("t_MouthOpen" ->
+                                             // "mouthopen"): what a teeth or tongue shape follows; or empty
+};
+MeshFaceNames mesh_face_names(const std::vector<std::string>& target_names);
+
 // VRM data (extensions.VRM for 0.x, extensions.VRMC_vrm for 1.0), resolved to node indices and morph
 // target names. Empty when the rig is not VRM.
 struct VrmExpression {

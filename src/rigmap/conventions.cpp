@@ -3,6 +3,7 @@
 // plain words ("Left elbow"), and the VRM extension's humanoid bones and expressions.
 #include <algorithm>
 #include <cctype>
+#include <set>
 #include <utility>
 
 #include "gltf/gltf_source.hpp"
@@ -197,6 +198,73 @@ std::string face_key(const std::string& name) {
     }
     if (side) key += std::string("_") + side;
     return key;
+}
+
+MeshFaceNames mesh_face_names(const std::vector<std::string>& names) {
+    MeshFaceNames out;
+    std::vector<std::string> stripped = names;
+    // Affixes every name of the mesh carries say which mesh or group the shape belongs to, not what it
+    // does (Rocketbox: "h_expressions.LeyeClose_h", "h_teeth.t_MouthOpen_h"). Only with several names
+    // (one name shares everything with itself), only a prefix ending in a namespace separator (". : |";
+    // "Brow_Up", "Brow_Down" keep their "Brow_"), and only a suffix starting at a separator that is not
+    // a side ("_L" on every name of a left-eye mesh still says left).
+    std::size_t named = 0;
+    for (const std::string& n : names) named += !n.empty();
+    if (named >= 3) {
+        const std::string* first = nullptr;
+        std::size_t prefix = std::string::npos, suffix = std::string::npos;
+        for (const std::string& n : names) {
+            if (n.empty()) continue;
+            if (!first) {
+                first = &n;
+                prefix = suffix = n.size();
+                continue;
+            }
+            std::size_t p = 0;
+            while (p < prefix && p < n.size() && n[p] == (*first)[p]) ++p;
+            prefix = p;
+            std::size_t q = 0;
+            while (q < suffix && q < n.size() && n[n.size() - 1 - q] == (*first)[first->size() - 1 - q]) ++q;
+            suffix = q;
+        }
+        // Back to the last namespace separator inside the common prefix, forward to the first
+        // separator inside the common suffix.
+        while (prefix > 0 && (*first)[prefix - 1] != '.' && (*first)[prefix - 1] != ':' && (*first)[prefix - 1] != '|')
+            --prefix;
+        std::string suf = first->substr(first->size() - suffix);
+        const auto sep = std::find_if(suf.begin(), suf.end(), is_separator);
+        suf = std::string(sep, suf.end());
+        const std::string side = lower(suf.size() > 1 ? suf.substr(1) : std::string());
+        if (suf.size() < 2 || side == "l" || side == "r" || side == "left" || side == "right") suf.clear();
+        bool fits = true;
+        for (const std::string& n : names)
+            if (!n.empty() && n.size() < prefix + suf.size() + 1) fits = false;  // Rocketbox has "S"
+        if (fits) {
+            out.prefix = first->substr(0, prefix);
+            out.suffix = suf;
+            for (std::string& n : stripped)
+                if (!n.empty()) n = n.substr(prefix, n.size() - prefix - suf.size());
+        }
+    }
+    // Rocketbox writes the side as a leading capital ("LeyeClose", "RbrowUp"). A leading L or R is
+    // read as a side only when the mesh also has the same name with the other letter ("Lips..." alone
+    // stays lips), and only before a lower-case letter ("LLbrowUp", the outer brow, keeps its name).
+    std::set<std::string> present(stripped.begin(), stripped.end());
+    for (std::string& n : stripped) {
+        if (n.size() < 3 || (n[0] != 'L' && n[0] != 'R') || !std::islower(static_cast<unsigned char>(n[1]))) continue;
+        const std::string twin = std::string(1, n[0] == 'L' ? 'R' : 'L') + n.substr(1);
+        if (present.count(twin)) n = n.substr(1) + "_" + n[0];
+    }
+    for (const std::string& n : stripped) {
+        out.keys.push_back(n.empty() ? std::string() : face_key(n));
+        // A secondary mesh's shape often repeats the face shape's name behind a short lower-case tag
+        // of its own (Rocketbox teeth: "t_MouthOpen" for the face's "MouthOpen"; "Up_tg" is no tag).
+        std::size_t word = 0;
+        while (word < n.size() && std::islower(static_cast<unsigned char>(n[word]))) ++word;
+        const bool tagged = word >= 1 && word <= 2 && word + 2 < n.size() && (n[word] == '_' || n[word] == '.');
+        out.follower_keys.push_back(tagged ? face_key(n.substr(word + 1)) : std::string());
+    }
+    return out;
 }
 
 VrmInfo read_vrm_info(const RigDocument& doc) {

@@ -30,6 +30,12 @@ constexpr const char* kOculusVisemes[] = {"viseme_sil", "viseme_PP", "viseme_FF"
                                           "viseme_kk",  "viseme_CH", "viseme_SS", "viseme_nn", "viseme_RR",
                                           "viseme_aa",  "viseme_E",  "viseme_I",  "viseme_O",  "viseme_U"};
 
+// Distinctive Microsoft Rocketbox face shapes, as canonical keys (mesh_face_names: mesh affixes
+// dropped, "LeyeClose" -> "eyeclose_l"): its visemes AE_AA ... KG, eyes, brows and mouth.
+constexpr const char* kRocketboxKeys[] = {"aeaa", "aoa", "axe", "tdi", "uhoo", "uwu", "hest", "fv", "shch",
+                                          "mpbup", "mpbdown", "kg", "eyeclose_l", "eyeclose_r", "browup_l",
+                                          "browup_r", "browdown_l", "browdown_r", "mouthopen", "jawcompress"};
+
 std::size_t idx(Role r) { return static_cast<std::size_t>(r); }
 
 int depth_of(const Rig& rig, int n) {
@@ -170,9 +176,10 @@ std::vector<int> chain_from(const Rig& rig, int n, const std::set<int>& joints) 
 }
 
 // Unnamed or unrecognised joints: the chain from the root (legs go down, the spine goes up to the
-// neck and head; arms go sideways), sides by the sign of x in the rest pose (glTF faces +Z, so the
-// character's left is +X). Maps only when each step is unambiguous.
-void map_by_structure(const Rig& rig, RigMap& map) {
+// neck and head; arms go sideways), sides from the character's facing: the way its toes point from
+// the ankles when the legs have toe joints, else the convention's front (glTF +Z, VRM 0.x -Z); its
+// left is up x forward (+X for a glTF character). Maps only when each step is unambiguous.
+void map_by_structure(const Rig& rig, RigMap& map, int vrm_version) {
     std::set<int> joints;
     for (std::size_t i = 0; i < rig.nodes.size(); ++i)
         if (rig.nodes[i].is_joint) joints.insert(static_cast<int>(i));
@@ -214,7 +221,23 @@ void map_by_structure(const Rig& rig, RigMap& map) {
             down.push_back(c);
         }
     }
-    auto side_of = [&rig](int n) { return world_position(rig, n).x > 0.0f ? 'L' : 'R'; };
+    glm::vec3 toes(0.0f);
+    for (int leg : down) {
+        const std::vector<int> ch = chain_from(rig, leg, joints);
+        if (ch.size() >= 4) toes += world_position(rig, ch[3]) - world_position(rig, ch[2]);
+    }
+    toes.y = 0.0f;
+    glm::vec3 forward(0.0f, 0.0f, vrm_version == 0 ? -1.0f : 1.0f);
+    if (glm::length(toes) > 1e-6f) {
+        forward = glm::normalize(toes);
+        if (std::abs(forward.z) < 0.9f)
+            map.notes.push_back("skeleton structure: the toes point along (" + std::to_string(forward.x) + ", 0, " +
+                                std::to_string(forward.z) + "), not the glTF front +Z; left and right follow the toes");
+    }
+    const glm::vec3 leftward = glm::cross(glm::vec3(0.0f, 1.0f, 0.0f), forward);
+    auto side_of = [&rig, &leftward, hp](int n) {
+        return glm::dot(world_position(rig, n) - hp, leftward) > 0.0f ? 'L' : 'R';
+    };
     auto set = [&map](Role r, int node) {
         if (map.roles[idx(r)] >= 0 || node < 0) return;
         map.roles[idx(r)] = node;
@@ -241,10 +264,11 @@ void map_by_structure(const Rig& rig, RigMap& map) {
         const std::vector<int> kids = joint_children(cur);
         if (kids.size() >= 3) {
             chest = cur;
-            for (int k : kids)
-                if (std::abs(world_position(rig, chain_from(rig, k, joints).back()).x - world_position(rig, cur).x) >
-                    0.5f * std::abs(world_position(rig, chain_from(rig, k, joints).back()).y - world_position(rig, cur).y))
-                    arms.push_back(k);
+            // Sideways: further out horizontally than up or down (whichever way the character faces).
+            for (int k : kids) {
+                const glm::vec3 d = world_position(rig, chain_from(rig, k, joints).back()) - world_position(rig, cur);
+                if (std::hypot(d.x, d.z) > 0.5f * std::abs(d.y)) arms.push_back(k);
+            }
             break;
         }
         cur = kids.size() == 1 ? kids[0] : -1;
@@ -287,9 +311,16 @@ void map_by_structure(const Rig& rig, RigMap& map) {
 
 // ---- face ---------------------------------------------------------------------------------------
 
+// A named morph target with its mesh and canonical keys (mesh_face_names).
+struct NamedTarget {
+    std::size_t mesh = 0;
+    std::string name, key, follower_key;
+};
+
 struct FaceSources {
     std::vector<std::string> targets;                 // every named morph target, first occurrence order
     std::map<std::string, std::string> by_key;        // face_key -> first target with it
+    std::vector<NamedTarget> all;                     // every named target of every mesh, in mesh order
     const VrmInfo* vrm = nullptr;
 
     const std::string* morph(std::initializer_list<const char*> keys) const {
@@ -353,15 +384,55 @@ std::string node_label(const Rig& rig, int n) {
     return name.empty() ? "node " + std::to_string(n) : "\"" + name + "\"";
 }
 
+// Secondary meshes (teeth, tongue, lashes) carry shapes that must move with the face's: the same
+// canonical key, or the key behind a short tag of their own (Rocketbox "h_teeth.t_MouthOpen_h" with
+// "h_expressions.MouthOpen_h"). Each becomes one more channel of the role, at the same weight, so the
+// lower teeth open with the jaw. Shapes of the same name are driven already (a controller moves
+// every mesh with that target).
+void add_followers(const FaceSources& s, const Rig& rig, RigMap& map) {
+    for (FaceRole& role : map.face) {
+        std::vector<FaceChannel> followers;
+        std::string names;
+        for (const FaceChannel& c : role.channels) {
+            if (c.kind != FaceChannel::Kind::Morph) continue;
+            const auto primary = std::find_if(s.all.begin(), s.all.end(), [&](const NamedTarget& t) { return t.name == c.target; });
+            if (primary == s.all.end()) continue;
+            for (const NamedTarget& t : s.all) {
+                if (t.mesh == primary->mesh || t.name == c.target) continue;
+                if (t.key != primary->key && t.follower_key != primary->key) continue;
+                const bool listed = std::any_of(role.channels.begin(), role.channels.end(), [&](const FaceChannel& o) { return o.target == t.name; }) ||
+                                    std::any_of(followers.begin(), followers.end(), [&](const FaceChannel& o) { return o.target == t.name; });
+                if (listed) continue;
+                followers.push_back(morph_channel(t.name, c.max));
+                names += (names.empty() ? "" : ", ") + t.name + " on mesh \"" + rig.meshes[t.mesh].name + "\"";
+            }
+        }
+        if (followers.empty()) continue;
+        role.channels.insert(role.channels.end(), followers.begin(), followers.end());
+        role.source += "; moving with it: " + names;
+    }
+}
+
 void map_face(const Rig& rig, const VrmInfo& vrm, RigMap& map) {
     FaceSources s;
     s.vrm = vrm.version >= 0 ? &vrm : nullptr;
-    for (const RigMesh& m : rig.meshes)
-        for (const std::string& t : m.target_names)
-            if (!t.empty() && std::find(s.targets.begin(), s.targets.end(), t) == s.targets.end()) {
-                s.targets.push_back(t);
-                s.by_key.try_emplace(face_key(t), t);
+    for (std::size_t m = 0; m < rig.meshes.size(); ++m) {
+        const std::vector<std::string>& names = rig.meshes[m].target_names;
+        const MeshFaceNames canonical = mesh_face_names(names);
+        if (!canonical.prefix.empty() || !canonical.suffix.empty())
+            map.conventions.push_back("morph target names of mesh \"" + rig.meshes[m].name + "\": the affixes every name carries are dropped (" +
+                                      (canonical.prefix.empty() ? "" : "prefix \"" + canonical.prefix + "\"") +
+                                      (!canonical.prefix.empty() && !canonical.suffix.empty() ? ", " : "") +
+                                      (canonical.suffix.empty() ? "" : "suffix \"" + canonical.suffix + "\"") + ")");
+        for (std::size_t t = 0; t < names.size(); ++t) {
+            if (names[t].empty()) continue;
+            s.all.push_back({m, names[t], canonical.keys[t], canonical.follower_keys[t]});
+            if (std::find(s.targets.begin(), s.targets.end(), names[t]) == s.targets.end()) {
+                s.targets.push_back(names[t]);
+                s.by_key.try_emplace(canonical.keys[t], names[t]);
             }
+        }
+    }
     const char* vrm_label = vrm.version == 0 ? "VRM 0.x" : "VRM 1.0";
     std::size_t unnamed = 0;
     for (const RigMesh& m : rig.meshes)
@@ -377,6 +448,11 @@ void map_face(const Rig& rig, const VrmInfo& vrm, RigMap& map) {
     if (oculus > 0)
         map.conventions.push_back("morph targets: Oculus/Meta visemes (" + std::to_string(oculus) + " of 15)");
     if (arkit >= 40 && oculus >= 10) map.conventions.push_back("morph targets: Ready Player Me (ARKit + Oculus visemes)");
+    std::size_t rocketbox = 0;
+    for (const char* k : kRocketboxKeys) rocketbox += s.by_key.count(k) > 0;
+    if (rocketbox >= 4)
+        map.conventions.push_back("morph targets: Microsoft Rocketbox (" + std::to_string(rocketbox) + " of " +
+                                  std::to_string(std::size(kRocketboxKeys)) + " names)");
     if (vrm.version >= 0) {
         map.conventions.push_back(std::string(vrm_label) + " (" + std::to_string(vrm.human_bones.size()) +
                                   " humanoid bones, " + std::to_string(vrm.expressions.size()) + " expressions)");
@@ -400,10 +476,10 @@ void map_face(const Rig& rig, const VrmInfo& vrm, RigMap& map) {
                from_morphs(s, jaw, {{"visemeaa", "aa", "ah", "a"}}, 0.6, "open vowel shape")) {
         jaw.fallback = true;
         map.notes.push_back("controllers.jaw: no jawOpen shape; the open vowel shape " + jaw.source + " opens the mouth");
-    } else if (const int j = map.node(Role::Jaw); j >= 0 && !rig.nodes[static_cast<std::size_t>(j)].name.empty()) {
+    } else if (const int j = map.node(Role::Jaw); j >= 0) {
         FaceChannel c;
         c.kind = FaceChannel::Kind::NodeRotation;
-        c.target = rig.nodes[static_cast<std::size_t>(j)].name;
+        c.target = rig.node_reference(j);
         c.axis = local_axis(rig, j, open_axis);
         c.max = 15.0;
         jaw.channels.push_back(c);
@@ -434,10 +510,10 @@ void map_face(const Rig& rig, const VrmInfo& vrm, RigMap& map) {
             both_eyes = true;
             map.notes.push_back("controllers.blink_left: one shape closes both eyes (" + b.source +
                                 "); blink_right is left null so the shape is not driven twice");
-        } else if (const int lid = map.node(joint); lid >= 0 && !rig.nodes[static_cast<std::size_t>(lid)].name.empty()) {
+        } else if (const int lid = map.node(joint); lid >= 0) {
             FaceChannel c;
             c.kind = FaceChannel::Kind::NodeRotation;
-            c.target = rig.nodes[static_cast<std::size_t>(lid)].name;
+            c.target = rig.node_reference(lid);
             c.axis = local_axis(rig, lid, open_axis);
             c.max = 30.0;
             b.channels.push_back(c);
@@ -489,7 +565,7 @@ void map_face(const Rig& rig, const VrmInfo& vrm, RigMap& map) {
     mouth.key = "mouth_shape";
     if (from_morphs(s, mouth, {{"mouthfunnel", "mouthpucker", "mouthround", "mouthoo"}}, 0.8, "rounded mouth shape")) {
     } else if (from_expression(s, mouth, {"ou", "u"}, 0.8, vrm_label) ||
-               from_morphs(s, mouth, {{"visemeu", "ou", "uu", "oo", "u"}}, 0.6, "U vowel shape")) {
+               from_morphs(s, mouth, {{"visemeu", "ou", "uu", "oo", "u", "uwu"}}, 0.6, "U vowel shape")) {
         mouth.fallback = true;
         map.notes.push_back("controllers.mouth_shape: no mouthFunnel shape; the U vowel " + mouth.source + " stands in");
     } else {
@@ -502,20 +578,23 @@ void map_face(const Rig& rig, const VrmInfo& vrm, RigMap& map) {
         std::initializer_list<const char*> presets;
         std::initializer_list<const char*> oculus;
         std::initializer_list<const char*> raw;
+        std::initializer_list<const char*> rocketbox;
     };
     // VRM 1.0 presets aa ih ou ee oh, VRM 0.x a i u e o; raw names follow VRM 1.0 ("ee" is E).
-    const Vis visemes[] = {{"viseme_aa", {"aa", "a"}, {"visemeaa"}, {"aa", "ah", "a"}},
-                           {"viseme_E", {"ee", "e"}, {"visemee"}, {"e", "eh", "ee"}},
-                           {"viseme_I", {"ih", "i"}, {"visemei"}, {"i", "ih", "iy"}},
-                           {"viseme_O", {"oh", "o"}, {"visemeo"}, {"o", "oh"}},
-                           {"viseme_U", {"ou", "u"}, {"visemeu"}, {"u", "ou", "uu", "oo"}}};
+    // Rocketbox pairs an ARPAbet class with the vowel: AE_AA, Ax_E, TD_I, AO_a (open O), UW_U.
+    const Vis visemes[] = {{"viseme_aa", {"aa", "a"}, {"visemeaa"}, {"aa", "ah", "a"}, {"aeaa"}},
+                           {"viseme_E", {"ee", "e"}, {"visemee"}, {"e", "eh", "ee"}, {"axe"}},
+                           {"viseme_I", {"ih", "i"}, {"visemei"}, {"i", "ih", "iy"}, {"tdi"}},
+                           {"viseme_O", {"oh", "o"}, {"visemeo"}, {"o", "oh"}, {"aoa"}},
+                           {"viseme_U", {"ou", "u"}, {"visemeu"}, {"u", "ou", "uu", "oo"}, {"uwu", "uhoo"}}};
     std::vector<std::string> missing_visemes;
     std::size_t viseme_count = 0;
     for (const Vis& v : visemes) {
         FaceRole r;
     r.key = v.key;
         bool ok = from_expression(s, r, v.presets, 1.0, vrm_label) ||
-                  from_morphs(s, r, {v.oculus}, 0.7, "Oculus/Meta viseme") || from_morphs(s, r, {v.raw}, 0.7, "vowel shape");
+                  from_morphs(s, r, {v.oculus}, 0.7, "Oculus/Meta viseme") || from_morphs(s, r, {v.raw}, 0.7, "vowel shape") ||
+                  from_morphs(s, r, {v.rocketbox}, 0.7, "Rocketbox viseme");
         if (!ok) missing_visemes.push_back(v.key);
         viseme_count += ok;
         add(r);
@@ -553,6 +632,7 @@ void map_face(const Rig& rig, const VrmInfo& vrm, RigMap& map) {
         any_look = any_look || ok;
         add(r);
     }
+    add_followers(s, rig, map);
     if (eyes) map.notes.push_back("controllers.look_*: null because gaze.eyes turns the eye joints");
     else if (!any_look) map.notes.push_back("no eye joints and no look shapes: no gaze (gaze.eyes empty, controllers.look_* null)");
     else map.notes.push_back("gaze by look shapes (no eye joints); check look_left turns the eyes to the character's left");
@@ -571,7 +651,7 @@ RigMap map_rig(const Rig& rig, const VrmInfo& vrm) {
     map.vrm_version = vrm.version;
     if (vrm.version >= 0 && !vrm.human_bones.empty()) map_vrm_bones(vrm, rig, map);
     map_by_names(rig, map);
-    if (map.node(Role::Hips) < 0 && map.node(Role::Head) < 0) map_by_structure(rig, map);
+    if (map.node(Role::Hips) < 0 && map.node(Role::Head) < 0) map_by_structure(rig, map, vrm.version);
     // A role whose node has no name, or a name an earlier node also has, cannot be named by a profile
     // (nodes are found by name, first match wins).
     for (std::size_t r = 0; r < kRoleCount; ++r) {
@@ -580,11 +660,11 @@ RigMap map_rig(const Rig& rig, const VrmInfo& vrm) {
         const std::string& name = rig.nodes[static_cast<std::size_t>(n)].name;
         if (name.empty())
             map.notes.push_back(std::string("role ") + to_string(static_cast<Role>(r)) + " is node " + std::to_string(n) +
-                                ", which has no name: a profile cannot name it");
+                                ", which has no name: the profile names it \"#" + std::to_string(n) + "\"");
         else if (rig.find_node(name) != n)
             map.notes.push_back(std::string("role ") + to_string(static_cast<Role>(r)) + " is node " + std::to_string(n) +
                                 " \"" + name + "\", but node " + std::to_string(rig.find_node(name)) +
-                                " has the same name and comes first: a profile naming it would reach the other node");
+                                " has the same name and comes first: the profile names it \"#" + std::to_string(n) + "\"");
     }
     map_face(rig, vrm, map);
     return map;

@@ -207,7 +207,7 @@ TEST_CASE("an unnamed humanoid facing +X is mapped by structure, sides from its 
     CHECK_NOTHROW(check_profile_against_rig(parse_profile(profile.dump(), "unnamed.json"), rig));
 }
 
-TEST_CASE("a profile names a node by index; out of range is a profile error naming the JSON path", "[rigmap]") {
+TEST_CASE("a profile names a node by index, and one out of range is a profile error naming the JSON path", "[rigmap]") {
     const RigDocument doc = read_rig(test::bundled_rig(), RigLimits{});
     const Rig& rig = doc.rig();
     const int head = rig.find_node("Head");

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <cctype>
+#include <map>
 #include <set>
 
 #include <nlohmann/json.hpp>
@@ -87,6 +89,37 @@ std::vector<std::uint8_t> view_bytes(const RigDocument& doc, std::size_t v) {
             buffer->begin() + static_cast<std::ptrdiff_t>(offset + length)};
 }
 
+// "CODE /animations/3/samplers/0" -> "CODE /animations/4/samplers/0" for by = 1: the rig's clips move
+// one place up when ours goes first.
+std::string shift_animation_pointer(const std::string& issue, std::size_t by) {
+    const std::string prefix = "/animations/";
+    const std::size_t at = issue.find(prefix);
+    if (at == std::string::npos) return issue;
+    const std::size_t digits = at + prefix.size();
+    std::size_t end = digits;
+    while (end < issue.size() && std::isdigit(static_cast<unsigned char>(issue[end]))) ++end;
+    if (end == digits) return issue;
+    const std::size_t index = std::stoul(issue.substr(digits, end - digits));
+    return issue.substr(0, digits) + std::to_string(index + by) + issue.substr(end);
+}
+
+bool points_into_animation(const std::string& issue, std::size_t index) {
+    const std::string pointer = "/animations/" + std::to_string(index);
+    const std::size_t at = issue.find(pointer);
+    return at != std::string::npos && (at + pointer.size() == issue.size() || issue[at + pointer.size()] == '/');
+}
+
+// Validator codes (errors and warnings) with their counts, pointers left out: leaving data out renumbers
+// accessors and buffer views, so only "no new kind of issue, and no more of one" can be compared.
+std::map<std::string, int> validator_code_counts(const fs::path& file) {
+    const auto report = test::validate_gltf(file);
+    REQUIRE(report);
+    REQUIRE(report->errors >= 0);
+    std::map<std::string, int> counts;
+    for (const std::string& issue : report->codes_and_pointers) ++counts[issue.substr(0, issue.find(' '))];
+    return counts;
+}
+
 std::set<std::string> validator_issues(const fs::path& file) {
     const auto report = test::validate_gltf(file);
     REQUIRE(report);
@@ -132,11 +165,11 @@ void check_round_trip(const fs::path& rig_path, const std::string& extension, Bu
             CHECK(ai == bi);
         }
     }
-    // The rig's own animations are kept, in order, and ours comes last.
+    // Ours is animation 0 (what Blender makes active and viewers autoplay); the rig's own follow, in order.
     const std::size_t own = a.contains("animations") ? a["animations"].size() : 0;
     REQUIRE(b["animations"].size() == own + 1);
-    for (std::size_t i = 0; i < own; ++i) CHECK(b["animations"][i] == a["animations"][i]);
-    CHECK(b["animations"][own]["name"] == "promanim");
+    CHECK(b["animations"][0]["name"] == "promanim");
+    for (std::size_t i = 0; i < own; ++i) CHECK(b["animations"][i + 1] == a["animations"][i]);
     // Buffers keep their index and every extension (e.g. meshopt's fallback flag), unless a GLB output
     // merged them into its BIN chunk.
     if (!merged) {
@@ -176,11 +209,12 @@ void check_round_trip(const fs::path& rig_path, const std::string& extension, Bu
     // inside the added animation.
     const auto report = test::validate_gltf(out);
     REQUIRE(report);  // the test cases require the tool before they start
-    const std::set<std::string> before = validator_issues(rig_path);
+    std::set<std::string> before;
+    for (const std::string& issue : validator_issues(rig_path)) before.insert(shift_animation_pointer(issue, 1));
     for (const std::string& issue : report->codes_and_pointers) {
         INFO("validator: " << issue);
         CHECK(before.count(issue) == 1);
-        CHECK(issue.find("/animations/" + std::to_string(own)) == std::string::npos);
+        CHECK_FALSE(points_into_animation(issue, 0));
     }
 }
 
@@ -400,4 +434,134 @@ TEST_CASE("a failed write leaves no file behind", "[gltf]") {
                     Error);
     CHECK_THROWS_AS(write_animated_gltf(in, sample_tracks(in.rig()), WriteOptions{}, dir / "out.fbx"), Error);
     CHECK(fs::is_empty(dir.path()));
+}
+
+namespace {
+
+std::size_t count_of(const json& doc, const char* key) { return doc.contains(key) ? doc[key].size() : 0; }
+
+// Every primitive attribute, index and morph target accessor of `a` has the same description and the
+// same bytes in `b` (found through the renumbered index at the same place in the mesh).
+void check_same_geometry(const RigDocument& in, const RigDocument& out) {
+    const json& a = in.source().json;
+    const json& b = out.source().json;
+    REQUIRE(count_of(b, "meshes") == count_of(a, "meshes"));
+    auto same_accessor = [&](const json& ia, const json& ib) {
+        json da = a["accessors"][ia.get<std::size_t>()], db = b["accessors"][ib.get<std::size_t>()];
+        const auto va = da.value("bufferView", std::size_t{0}), vb = db.value("bufferView", std::size_t{0});
+        CHECK(view_bytes(out, vb) == view_bytes(in, va));
+        if (da.contains("bufferView")) {
+            // Compressed views keep their meshopt description (offsets into the packed buffer may change).
+            json ea = a["bufferViews"][va], eb = b["bufferViews"][vb];
+            for (json* e : {&ea, &eb}) {
+                e->erase("buffer");
+                e->erase("byteOffset");
+                if (e->contains("extensions") && (*e)["extensions"].contains("EXT_meshopt_compression")) {
+                    (*e)["extensions"]["EXT_meshopt_compression"].erase("byteOffset");
+                    (*e)["extensions"]["EXT_meshopt_compression"].erase("buffer");
+                }
+            }
+            CHECK(ea == eb);
+        }
+        da.erase("bufferView");
+        db.erase("bufferView");
+        CHECK(da == db);
+    };
+    for (std::size_t m = 0; m < count_of(a, "meshes"); ++m)
+        for (std::size_t p = 0; p < a["meshes"][m]["primitives"].size(); ++p) {
+            INFO("mesh " << m << " primitive " << p);
+            const json& pa = a["meshes"][m]["primitives"][p];
+            const json& pb = b["meshes"][m]["primitives"][p];
+            for (const auto& attr : pa["attributes"].items()) same_accessor(attr.value(), pb["attributes"][attr.key()]);
+            if (pa.contains("indices")) same_accessor(pa["indices"], pb["indices"]);
+            for (std::size_t t = 0; t < count_of(pa, "targets"); ++t)
+                for (const auto& attr : pa["targets"][t].items()) same_accessor(attr.value(), pb["targets"][t][attr.key()]);
+        }
+}
+
+bool has_texture_reference(const json& value) {
+    if (value.is_array()) {
+        for (const json& item : value)
+            if (has_texture_reference(item)) return true;
+    }
+    if (!value.is_object()) return false;
+    for (const auto& item : value.items()) {
+        const std::string& key = item.key();
+        if (key.size() >= 7 && key.compare(key.size() - 7, 7, "Texture") == 0 && item.value().is_object()) return true;
+        if (has_texture_reference(item.value())) return true;
+    }
+    return false;
+}
+
+}  // namespace
+
+TEST_CASE("the baked animation can keep the old place after the rig's clips", "[gltf]") {
+    const RigDocument in = read_rig(test::bundled_rig(), RigLimits{});
+    test::TempDir dir("place");
+    WriteOptions last;
+    last.place = AnimationPlace::Last;
+    write_animated_gltf(in, sample_tracks(in.rig()), last, dir / "last.glb");
+    const json& a = in.source().json;
+    const json b = read_rig(dir / "last.glb", RigLimits{}).source().json;
+    const std::size_t own = a["animations"].size();
+    REQUIRE(own > 1);
+    REQUIRE(b["animations"].size() == own + 1);
+    for (std::size_t i = 0; i < own; ++i) CHECK(b["animations"][i] == a["animations"][i]);
+    CHECK(b["animations"][own]["name"] == "promanim");
+}
+
+TEST_CASE("outputs without the rig's clips or without textures drop the data only those used, validator-clean",
+          "[gltf]") {
+    PROMANIM_REQUIRE_TOOL("gltf-validator");
+    std::vector<fs::path> rigs = all_rigs();
+    if (auto shared = test::shared_dir()) rigs.push_back(*shared / "rigs" / "VALID_Asian_M_1_Casual.glb");
+    test::TempDir dir("leaveout");
+    for (const fs::path& rig_path : rigs) {
+        INFO("rig " << rig_path);
+        const RigDocument in = read_rig(rig_path, RigLimits{});
+        const json& a = in.source().json;
+        const std::map<std::string, int> before = validator_code_counts(rig_path);
+        const fs::path full = dir / (rig_path.stem().string() + ".full.glb");
+        const WriteStats full_stats = write_animated_gltf(in, sample_tracks(in.rig()), WriteOptions{}, full);
+        for (const bool clips : {true, false})
+            for (const bool textures : {true, false}) {
+                if (clips && textures) continue;
+                INFO("source clips " << clips << ", textures " << textures);
+                WriteOptions options;
+                options.keep_rig_animations = clips;
+                options.keep_textures = textures;
+                for (const char* ext : {".glb", ".gltf"}) {
+                    const fs::path out = dir / (rig_path.stem().string() + (clips ? "" : ".noclips") +
+                                                (textures ? "" : ".notex") + ext);
+                    options.gltf_buffers = BufferStorage::Embedded;
+                    const WriteStats stats = write_animated_gltf(in, sample_tracks(in.rig()), options, out);
+                    const RigDocument back = read_rig(out, RigLimits{});  // bounds of every accessor checked again
+                    const json& b = back.source().json;
+                    REQUIRE(count_of(b, "animations") >= 1);
+                    CHECK(b["animations"][0]["name"] == "promanim");
+                    CHECK(count_of(b, "animations") == 1 + (clips ? count_of(a, "animations") : 0));
+                    if (!textures) {
+                        for (const char* key : {"images", "textures", "samplers"}) CHECK_FALSE(b.contains(key));
+                        CHECK(count_of(b, "materials") == count_of(a, "materials"));
+                        if (b.contains("materials")) CHECK_FALSE(has_texture_reference(b["materials"]));
+                        if (b.contains("extensionsRequired"))
+                            for (const json& e : b["extensionsRequired"]) CHECK(e != "EXT_texture_webp");
+                    }
+                    // Only data the removed parts used went: every mesh keeps its accessors and bytes,
+                    // and morph target names survive for the face.
+                    check_same_geometry(in, back);
+                    REQUIRE(back.rig().meshes.size() == in.rig().meshes.size());
+                    for (std::size_t m = 0; m < in.rig().meshes.size(); ++m)
+                        CHECK(back.rig().meshes[m].target_names == in.rig().meshes[m].target_names);
+                    // Something was left out, so the GLB is smaller than the full one.
+                    const bool had = (!clips && count_of(a, "animations") > 0) || (!textures && count_of(a, "images") > 0);
+                    if (std::string(ext) == ".glb" && had) CHECK(stats.bytes_written < full_stats.bytes_written);
+                    // No new kind of validator issue and no more of an old one (removed clips take theirs).
+                    for (const auto& [code, n] : validator_code_counts(out)) {
+                        INFO("validator code " << code);
+                        CHECK(n <= (before.count(code) ? before.at(code) : 0));
+                    }
+                }
+            }
+    }
 }

@@ -52,6 +52,7 @@ struct JobDefaults {
     std::optional<double> fps;
     std::optional<std::filesystem::path> report_dir;  // report per job: DIR/STEM.report.html
     bool report_beside_output = false;                // report per job: OUT_STEM.report.html
+    OutputChoices choices;                            // --animation-index, --no-source-clips, --no-textures
 };
 
 // Parses a CSV (RFC 4180: header row, quoted fields with "" escapes, CRLF or LF) or JSON Lines

@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "promanim/rig.hpp"
 #include "promanim/tracks.hpp"
@@ -14,19 +15,31 @@ enum class BufferStorage {
     Sidecar,   // .gltf: every buffer as a .bin file beside the output (written atomically too)
 };
 
+// Where the baked animation goes among the rig's own clips. Importers that pick one animation (Blender
+// makes animation 0 the active action, autoplaying web viewers start animation 0) show the first.
+enum class AnimationPlace {
+    First,  // animation 0; the rig's clips follow in their order (default)
+    Last,   // after the rig's clips, which keep their indices
+};
+
 struct WriteOptions {
     std::string animation_name = "promanim";
-    bool keep_rig_animations = true;
+    AnimationPlace place = AnimationPlace::First;
+    bool keep_rig_animations = true;  // false: the rig's clips and the data only they used are left out
+    bool keep_textures = true;        // false: textures, images and samplers are left out (review files)
     BufferStorage gltf_buffers = BufferStorage::Sidecar;  // ignored for .glb/.vrm, which carry one BIN chunk
 };
 
 struct WriteStats {
     std::size_t bytes_written = 0;
     std::size_t channels = 0;
+    std::vector<std::string> warnings;
 };
 
 // Output format follows the extension: .glb and .vrm write binary glTF, .gltf writes JSON.
-// Every buffer view of the input keeps its bytes; new data is appended after them. The file (and any
+// Every buffer view of the input keeps its bytes; new data is appended after them. Leaving out clips or
+// textures also leaves out the accessors, buffer views and bytes only they used, and re-packs the
+// remaining views (same bytes, same alignment, smaller offsets). The file (and any
 // side-car) is written to a temporary file in the destination folder and renamed into place, so a
 // failure never leaves a partial output. Throws Error(Output).
 WriteStats write_animated_gltf(const RigDocument& rig, const Tracks& tracks, const WriteOptions& options,

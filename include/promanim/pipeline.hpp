@@ -13,6 +13,13 @@
 
 namespace promanim {
 
+// What the written file holds besides the baked animation; each unset field keeps the profile's value.
+struct OutputChoices {
+    std::optional<AnimationPlace> place;       // replaces animation.index (--animation-index)
+    std::optional<bool> keep_source_clips;     // replaces animation.keep_rig_animations (--no-source-clips)
+    bool keep_textures = true;                 // false: no textures, images or samplers (--no-textures)
+};
+
 struct RunRequest {
     std::filesystem::path audio;
     std::filesystem::path rig;
@@ -23,6 +30,7 @@ struct RunRequest {
     std::optional<double> max_audio_s;     // replaces decode.max_duration_s
     RigLimits rig_limits;
     BufferStorage gltf_buffers = BufferStorage::Sidecar;
+    OutputChoices choices;
     std::optional<std::filesystem::path> tags_out;      // the analysis as JSON (docs/analysis.md)
     std::optional<std::filesystem::path> schedule_out;  // the schedule as JSON (docs/schedule.md)
     std::optional<std::filesystem::path> report_out;    // the HTML review page (docs/batch.md "Report")
@@ -37,6 +45,7 @@ struct BakeRequest {
     std::optional<double> fps;
     RigLimits rig_limits;
     BufferStorage gltf_buffers = BufferStorage::Sidecar;
+    OutputChoices choices;
 };
 
 struct RunReport {

@@ -135,6 +135,7 @@ struct AnimationParams {
     std::string name = "promanim";      // name of the added glTF animation
     double fps = 30.0;                  // bake rate; [1, 240] frames/s
     std::uint64_t seed = 1;             // --seed replaces it; [0, 2^53]
+    bool first = true;                  // the added animation is animation 0 ("first"), else after the rig's clips
     bool keep_rig_animations = true;    // keep the rig's own clips in the output
 };
 

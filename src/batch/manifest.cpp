@@ -98,6 +98,7 @@ BatchJob make_job(const Row& row, std::size_t index, const std::string& where, c
     r.fps = number("fps", 1.0, 240.0);
     if (!r.fps) r.fps = defaults.fps;
     r.max_audio_s = number("max_audio_s", 1e-3, 1e9);
+    r.choices = defaults.choices;
     if (const auto report = get("report")) r.report_out = resolve(base, *report);
     else if (defaults.report_dir || defaults.report_beside_output) r.report_out = report_for(r.output, defaults);
     return job;

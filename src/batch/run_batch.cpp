@@ -29,6 +29,11 @@ json overrides_json(const RunRequest& r) {
     o["seed"] = r.seed ? json(*r.seed) : json(nullptr);
     o["fps"] = r.fps ? json(*r.fps) : json(nullptr);
     o["max_audio_s"] = r.max_audio_s ? json(*r.max_audio_s) : json(nullptr);
+    // What the file holds changes with these, so an output written without them is not up to date.
+    const OutputChoices& c = r.choices;
+    o["animation_index"] = c.place ? json(*c.place == AnimationPlace::First ? "first" : "last") : json(nullptr);
+    o["source_clips"] = c.keep_source_clips ? json(*c.keep_source_clips) : json(nullptr);
+    o["textures"] = c.keep_textures;
     return o;
 }
 

@@ -41,6 +41,26 @@ BufferStorage buffer_storage(const std::string& value) {
     return value == "embed" ? BufferStorage::Embedded : BufferStorage::Sidecar;
 }
 
+void add_output_choice_options(CLI::App& app, OutputChoiceOptions& options) {
+    app.add_option("--animation-index", options.animation_index,
+                   "where the baked animation goes: 'first' = animation 0, the rig's clips follow (default: the "
+                   "profile's animation.index, first), 'last' = after the rig's clips")
+        ->check(CLI::IsMember({"first", "last"}));
+    app.add_flag("--no-source-clips", options.no_source_clips,
+                 "leave the rig's own clips (and the data only they used) out of the output");
+    app.add_flag("--no-textures", options.no_textures,
+                 "leave textures, images and samplers out (small review files; geometry and morph targets stay)");
+}
+
+OutputChoices output_choices(const OutputChoiceOptions& options) {
+    OutputChoices choices;
+    if (!options.animation_index.empty())
+        choices.place = options.animation_index == "first" ? AnimationPlace::First : AnimationPlace::Last;
+    if (options.no_source_clips) choices.keep_source_clips = false;
+    choices.keep_textures = !options.no_textures;
+    return choices;
+}
+
 namespace {
 
 struct AnimateOptions {
@@ -49,6 +69,7 @@ struct AnimateOptions {
     std::uint64_t seed = 0;
     double max_audio = 0.0;
     RigLimits rig_limits;
+    OutputChoiceOptions choices;
     bool quiet = false, verbose = false;
     CLI::Option* fps_opt = nullptr;
     CLI::Option* seed_opt = nullptr;
@@ -77,6 +98,7 @@ int animate(const AnimateOptions& o) {
     if (o.seed_opt->count()) request.seed = o.seed;
     if (o.max_audio_opt->count()) request.max_audio_s = o.max_audio;
     request.gltf_buffers = buffer_storage(o.buffers);
+    request.choices = output_choices(o.choices);
     if (!o.tags_out.empty()) request.tags_out = o.tags_out;
     if (!o.schedule_out.empty()) request.schedule_out = o.schedule_out;
     if (!o.report.empty()) request.report_out = o.report;
@@ -97,6 +119,7 @@ Command add_animate_command(CLI::App& root) {
                      ->check(CLI::Range(1.0, 240.0));
     o->seed_opt = root.add_option("--seed", o->seed, "seed for blinks, gaze and clip choice (default: the profile's)");
     add_gltf_buffers_option(root, o->buffers);
+    add_output_choice_options(root, o->choices);
     o->max_audio_opt = root.add_option("--max-audio-seconds", o->max_audio, "longest accepted audio (default 43200)")
                            ->check(CLI::Range(0.001, 86400.0));
     root.add_option("--max-rig-bytes", o->rig_limits.max_file_bytes, "largest accepted rig incl. buffers (default 2 GiB)");

@@ -10,6 +10,7 @@ namespace {
 struct BakeOptions {
     std::string schedule, rig, profile, output, buffers = "sidecar";
     double fps = 0.0;
+    OutputChoiceOptions choices;
     bool quiet = false, verbose = false;
     CLI::Option* fps_opt = nullptr;
 };
@@ -26,6 +27,7 @@ Command add_bake_command(CLI::App& root) {
     app->add_option("-o,--output", o->output, "output file: .glb, .vrm or .gltf")->required();
     o->fps_opt = app->add_option("--fps", o->fps, "bake rate in frames/s (default: the profile's)")->check(CLI::Range(1.0, 240.0));
     add_gltf_buffers_option(*app, o->buffers);
+    add_output_choice_options(*app, o->choices);
     app->add_flag("-q,--quiet", o->quiet, "print nothing but errors");
     app->add_flag("-v,--verbose", o->verbose, "print warnings, key counts and timings");
     return {app, [o] {
@@ -36,6 +38,7 @@ Command add_bake_command(CLI::App& root) {
                 request.output = o->output;
                 if (o->fps_opt->count()) request.fps = o->fps;
                 request.gltf_buffers = buffer_storage(o->buffers);
+                request.choices = output_choices(o->choices);
                 print_report(o->output, run_bake(request), o->quiet, o->verbose);
                 return 0;
             }};

@@ -29,6 +29,7 @@ struct BatchCliOptions {
     double fps = 0.0;
     bool fail_fast = false, skip_existing = false, force = false, no_manifest = false, reports = false;
     bool machine_readable = false, quiet = false, list = false;
+    OutputChoiceOptions choices;
     CLI::Option* jobs_opt = nullptr;
     CLI::Option* seed_opt = nullptr;
     CLI::Option* fps_opt = nullptr;
@@ -196,6 +197,7 @@ int batch(const BatchCliOptions& o) {
     if (o.fps_opt->count()) defaults.fps = o.fps;
     if (!o.report_dir.empty()) defaults.report_dir = o.report_dir;
     defaults.report_beside_output = o.reports;
+    defaults.choices = output_choices(o.choices);
 
     const bool manifest = o.inputs.size() == 1 && is_manifest_path(o.inputs[0]);
     std::vector<BatchJob> all;
@@ -315,6 +317,7 @@ Command add_batch_command(CLI::App& root) {
     app->add_option("--report-dir", o->report_dir, "write a review page per job into this folder (STEM.report.html)");
     o->seed_opt = app->add_option("--seed", o->seed, "seed for jobs whose row gives none (default: the profile's)");
     o->fps_opt = app->add_option("--fps", o->fps, "bake rate for jobs whose row gives none")->check(CLI::Range(1.0, 240.0));
+    add_output_choice_options(*app, o->choices);
     app->add_flag("--machine-readable", o->machine_readable,
                   "one JSON event per line on stderr: start, progress, warning, success, failure, done");
     app->add_flag("-q,--quiet", o->quiet, "print nothing but the failed jobs");

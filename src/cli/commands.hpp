@@ -42,6 +42,16 @@ void print_report(const std::string& output, const RunReport& report, bool quiet
 void add_gltf_buffers_option(CLI::App& app, std::string& value);
 BufferStorage buffer_storage(const std::string& value);
 
+// --animation-index first|last, --no-source-clips, --no-textures, shared by the commands that write
+// glTF; read back with output_choices() after parsing.
+struct OutputChoiceOptions {
+    std::string animation_index;
+    bool no_source_clips = false;
+    bool no_textures = false;
+};
+void add_output_choice_options(CLI::App& app, OutputChoiceOptions& options);
+OutputChoices output_choices(const OutputChoiceOptions& options);
+
 // Locale-independent seconds with millisecond precision for messages.
 std::string format_seconds(double s);
 

@@ -11,6 +11,7 @@
 #include <cerrno>
 #include <cstring>
 #include <map>
+#include <set>
 
 #include "common/temp_files.hpp"
 #include "gltf/glb_container.hpp"
@@ -110,9 +111,237 @@ Appended append_animation(json& doc, const Tracks& tracks, const WriteOptions& o
     out.channels = channels.size();
     if (channels.empty()) return out;
     if (!doc.contains("animations")) doc["animations"] = json::array();
-    doc["animations"].push_back(
-        json{{"name", options.animation_name}, {"channels", std::move(channels)}, {"samplers", std::move(samplers)}});
+    json animation{{"name", options.animation_name}, {"channels", std::move(channels)}, {"samplers", std::move(samplers)}};
+    json& animations = doc["animations"];
+    // No glTF 2.0 core property, ratified Khronos extension or VRM 0.x/1.0 extension refers to an
+    // animation by index (channels point from the animation to nodes; KHR_animation_pointer likewise),
+    // so moving the rig's clips one place up needs no rewriting (write_animated_gltf refuses to move
+    // them for KHR_interactivity, whose graphs can compute animation indices).
+    if (options.place == AnimationPlace::First) animations.insert(animations.begin(), std::move(animation));
+    else animations.push_back(std::move(animation));
     return out;
+}
+
+// ---- Leaving things out (--no-source-clips, --no-textures) ------------------------------------------
+
+// Calls f(index_json) for every place core glTF and the extensions promanim knows put an accessor index.
+template <typename F>
+void for_each_accessor_ref(json& doc, F&& f) {
+    auto each_value = [&](json& object) {
+        if (!object.is_object()) return;
+        for (auto& item : object.items())
+            if (item.value().is_number_integer()) f(item.value());
+    };
+    if (doc.contains("meshes"))
+        for (json& mesh : doc["meshes"]) {
+            if (!mesh.contains("primitives")) continue;
+            for (json& prim : mesh["primitives"]) {
+                if (prim.contains("attributes")) each_value(prim["attributes"]);
+                if (prim.contains("indices")) f(prim["indices"]);
+                if (prim.contains("targets"))
+                    for (json& target : prim["targets"]) each_value(target);
+            }
+        }
+    if (doc.contains("skins"))
+        for (json& skin : doc["skins"])
+            if (skin.contains("inverseBindMatrices")) f(skin["inverseBindMatrices"]);
+    if (doc.contains("animations"))
+        for (json& animation : doc["animations"])
+            if (animation.contains("samplers"))
+                for (json& sampler : animation["samplers"]) {
+                    if (sampler.contains("input")) f(sampler["input"]);
+                    if (sampler.contains("output")) f(sampler["output"]);
+                }
+    if (doc.contains("nodes"))
+        for (json& node : doc["nodes"])
+            if (node.contains("extensions") && node["extensions"].contains("EXT_mesh_gpu_instancing"))
+                each_value(node["extensions"]["EXT_mesh_gpu_instancing"]["attributes"]);
+}
+
+// The same for buffer view indices (accessors, sparse accessors, images, Draco primitives).
+template <typename F>
+void for_each_view_ref(json& doc, F&& f) {
+    if (doc.contains("accessors"))
+        for (json& accessor : doc["accessors"]) {
+            if (accessor.contains("bufferView")) f(accessor["bufferView"]);
+            if (accessor.contains("sparse")) {
+                json& sparse = accessor["sparse"];
+                if (sparse.contains("indices") && sparse["indices"].contains("bufferView")) f(sparse["indices"]["bufferView"]);
+                if (sparse.contains("values") && sparse["values"].contains("bufferView")) f(sparse["values"]["bufferView"]);
+            }
+        }
+    if (doc.contains("images"))
+        for (json& image : doc["images"])
+            if (image.contains("bufferView")) f(image["bufferView"]);
+    if (doc.contains("meshes"))
+        for (json& mesh : doc["meshes"])
+            if (mesh.contains("primitives"))
+                for (json& prim : mesh["primitives"])
+                    if (prim.contains("extensions") && prim["extensions"].contains("KHR_draco_mesh_compression"))
+                        f(prim["extensions"]["KHR_draco_mesh_compression"]["bufferView"]);
+}
+
+// Removes the array elements of doc[key] that `drop` marks and renumbers the references `for_each`
+// visits (each reference points at a kept element: the callers drop only unreferenced ones).
+template <typename ForEachRef>
+void remove_and_renumber(json& doc, const char* key, const std::vector<bool>& drop, ForEachRef&& for_each) {
+    std::vector<std::int64_t> new_index(drop.size(), -1);
+    json kept = json::array();
+    for (std::size_t i = 0; i < drop.size(); ++i) {
+        if (drop[i]) continue;
+        new_index[i] = static_cast<std::int64_t>(kept.size());
+        kept.push_back(std::move(doc[key][i]));
+    }
+    doc[key] = std::move(kept);
+    for_each(doc, [&](json& ref) {
+        const auto old = ref.get<std::int64_t>();
+        if (old >= 0 && static_cast<std::size_t>(old) < new_index.size()) ref = new_index[static_cast<std::size_t>(old)];
+    });
+    if (doc[key].empty()) doc.erase(key);
+}
+
+// Drops the accessors in `candidates` that nothing left refers to, then the buffer views in
+// `view_candidates` (plus those of the dropped accessors) that nothing left refers to.
+void drop_unused(json& doc, std::set<std::int64_t> accessor_candidates, std::set<std::int64_t> view_candidates) {
+    if (doc.contains("accessors") && !accessor_candidates.empty()) {
+        std::set<std::int64_t> used;
+        for_each_accessor_ref(doc, [&](json& ref) { used.insert(ref.get<std::int64_t>()); });
+        std::vector<bool> drop(doc["accessors"].size(), false);
+        for (const std::int64_t a : accessor_candidates)
+            if (!used.count(a) && a >= 0 && static_cast<std::size_t>(a) < drop.size()) {
+                drop[static_cast<std::size_t>(a)] = true;
+                const json& accessor = doc["accessors"][static_cast<std::size_t>(a)];
+                if (accessor.contains("bufferView")) view_candidates.insert(accessor["bufferView"].get<std::int64_t>());
+                if (accessor.contains("sparse"))
+                    for (const char* part : {"indices", "values"})
+                        if (accessor["sparse"].contains(part))
+                            view_candidates.insert(accessor["sparse"][part]["bufferView"].get<std::int64_t>());
+            }
+        remove_and_renumber(doc, "accessors", drop, [](json& d, auto&& f) { for_each_accessor_ref(d, f); });
+    }
+    if (doc.contains("bufferViews") && !view_candidates.empty()) {
+        std::set<std::int64_t> used;
+        for_each_view_ref(doc, [&](json& ref) { used.insert(ref.get<std::int64_t>()); });
+        std::vector<bool> drop(doc["bufferViews"].size(), false);
+        for (const std::int64_t v : view_candidates)
+            if (!used.count(v) && v >= 0 && static_cast<std::size_t>(v) < drop.size()) drop[static_cast<std::size_t>(v)] = true;
+        remove_and_renumber(doc, "bufferViews", drop, [](json& d, auto&& f) { for_each_view_ref(d, f); });
+    }
+}
+
+// Removes the rig's animations; returns the accessors only they may have used.
+std::set<std::int64_t> drop_rig_animations(json& doc) {
+    std::set<std::int64_t> accessors;
+    for (const json& animation : doc["animations"])
+        for (const json& sampler : animation.value("samplers", json::array()))
+            for (const char* key : {"input", "output"})
+                if (sampler.contains(key) && sampler[key].is_number_integer()) accessors.insert(sampler[key].get<std::int64_t>());
+    doc.erase("animations");
+    return accessors;
+}
+
+// Extensions that only exist on textures or texture infos; declared unused once textures are gone.
+const std::set<std::string> kTextureExtensions{"KHR_texture_basisu", "KHR_texture_transform", "EXT_texture_webp",
+                                               "EXT_texture_avif", "MSFT_texture_dds"};
+
+// Removes every texture reference inside a material (core and extension texture infos are objects
+// named "...Texture" with an "index"), so materials stay valid with their factors.
+void drop_texture_infos(json& value) {
+    if (value.is_array()) {
+        for (json& item : value) drop_texture_infos(item);
+        return;
+    }
+    if (!value.is_object()) return;
+    std::vector<std::string> gone;
+    for (auto& item : value.items()) {
+        const std::string& key = item.key();
+        const bool texture_info = key.size() >= 7 && key.compare(key.size() - 7, 7, "Texture") == 0 &&
+                                  item.value().is_object() && item.value().contains("index");
+        if (texture_info) gone.push_back(key);
+        else drop_texture_infos(item.value());
+    }
+    for (const std::string& key : gone) value.erase(key);
+}
+
+// Removes textures, images and samplers and every reference to them (materials, VRM 0.x material
+// properties and thumbnail, VRM 1.0 thumbnail); returns the buffer views only images used.
+std::set<std::int64_t> drop_textures(json& doc) {
+    std::set<std::int64_t> views;
+    if (doc.contains("images"))
+        for (const json& image : doc["images"])
+            if (image.contains("bufferView")) views.insert(image["bufferView"].get<std::int64_t>());
+    for (const char* key : {"textures", "images", "samplers"}) doc.erase(key);
+    if (doc.contains("materials")) drop_texture_infos(doc["materials"]);
+    if (doc.contains("extensions")) {
+        json& ext = doc["extensions"];
+        if (ext.contains("VRM") && ext["VRM"].is_object()) {
+            json& vrm0 = ext["VRM"];
+            if (vrm0.contains("materialProperties"))
+                for (json& m : vrm0["materialProperties"])
+                    if (m.contains("textureProperties")) m["textureProperties"] = json::object();
+            if (vrm0.contains("meta") && vrm0["meta"].is_object()) vrm0["meta"].erase("texture");
+        }
+        if (ext.contains("VRMC_vrm") && ext["VRMC_vrm"].contains("meta") && ext["VRMC_vrm"]["meta"].is_object())
+            ext["VRMC_vrm"]["meta"].erase("thumbnailImage");
+    }
+    for (const char* list : {"extensionsUsed", "extensionsRequired"}) {
+        if (!doc.contains(list)) continue;
+        json kept = json::array();
+        for (const json& name : doc[list])
+            if (!name.is_string() || !kTextureExtensions.count(name.get<std::string>())) kept.push_back(name);
+        if (kept.empty()) doc.erase(list);
+        else doc[list] = std::move(kept);
+    }
+    return views;
+}
+
+// After views were dropped, each buffer with data keeps only the bytes its remaining views (and
+// meshopt's compressed ranges) cover. Overlapping views move together; every range keeps its offset
+// modulo 16, so every accessor keeps its alignment. Returns which buffers changed.
+std::vector<bool> repack_buffers(json& doc, std::vector<std::optional<Bytes>>& buffers) {
+    struct Ref {
+        json* holder;  // a buffer view, or its EXT_meshopt_compression object
+        std::size_t start, end;
+    };
+    std::vector<std::vector<Ref>> refs(buffers.size());
+    auto note = [&](json& holder) {
+        const auto b = holder["buffer"].get<std::size_t>();
+        if (b >= buffers.size() || !buffers[b]) return;  // a fallback buffer has no bytes to repack
+        const std::size_t start = holder.value("byteOffset", std::size_t{0});
+        refs[b].push_back({&holder, start, start + holder["byteLength"].get<std::size_t>()});
+    };
+    if (doc.contains("bufferViews"))
+        for (json& view : doc["bufferViews"]) {
+            note(view);
+            if (view.contains("extensions") && view["extensions"].contains("EXT_meshopt_compression"))
+                note(view["extensions"]["EXT_meshopt_compression"]);
+        }
+    std::vector<bool> changed(buffers.size(), false);
+    for (std::size_t b = 0; b < buffers.size(); ++b) {
+        if (!buffers[b] || refs[b].empty()) continue;
+        std::sort(refs[b].begin(), refs[b].end(), [](const Ref& x, const Ref& y) { return x.start < y.start; });
+        const Bytes& old = *buffers[b];
+        Bytes packed;
+        std::vector<std::size_t> new_offset(refs[b].size());
+        std::size_t i = 0;
+        while (i < refs[b].size()) {
+            std::size_t j = i, end = refs[b][i].end;
+            while (j + 1 < refs[b].size() && refs[b][j + 1].start < end) end = std::max(end, refs[b][++j].end);
+            const std::size_t start = refs[b][i].start;
+            const std::size_t at = packed.size() + (start % 16 + 16 - packed.size() % 16) % 16;
+            packed.resize(at, 0);
+            packed.insert(packed.end(), old.begin() + static_cast<std::ptrdiff_t>(start),
+                          old.begin() + static_cast<std::ptrdiff_t>(end));
+            for (std::size_t k = i; k <= j; ++k) new_offset[k] = refs[b][k].start - start + at;
+            i = j + 1;
+        }
+        if (packed.size() == old.size()) continue;  // nothing to gain: every byte keeps its place
+        for (std::size_t k = 0; k < refs[b].size(); ++k) (*refs[b][k].holder)["byteOffset"] = new_offset[k];
+        buffers[b] = std::move(packed);
+        doc["buffers"][b]["byteLength"] = buffers[b]->size();
+        changed[b] = true;
+    }
+    return changed;
 }
 
 // A GLB carries one binary chunk, and data URIs inside a GLB are discouraged (validator warning
@@ -288,10 +517,44 @@ WriteStats write_animated_gltf(const RigDocument& rig, const Tracks& tracks, con
     if (!glb && ext != ".gltf") fail(output, "unknown output format \"" + ext + "\"; use .glb, .gltf or .vrm");
 
     json doc = src.json;
-    if (!options.keep_rig_animations) doc.erase("animations");
-    if (!doc.contains("buffers")) doc["buffers"] = json::array();
     std::vector<std::optional<Bytes>> buffers = src.buffers;
-    if (glb) merge_into_bin_chunk(doc, buffers, src.external_images);
+    std::vector<std::optional<Bytes>> external_images = src.external_images;
+    std::vector<std::string> warnings;
+    WriteOptions effective = options;
+    const auto used_extension = [&doc](const char* name) {
+        return doc.contains("extensionsUsed") && std::find(doc["extensionsUsed"].begin(), doc["extensionsUsed"].end(),
+                                                           name) != doc["extensionsUsed"].end();
+    };
+    if (effective.place == AnimationPlace::First && effective.keep_rig_animations && doc.contains("animations") &&
+        !doc["animations"].empty() && used_extension("KHR_interactivity")) {
+        effective.place = AnimationPlace::Last;
+        warnings.push_back(src.path.string() +
+                           ": uses KHR_interactivity, whose graphs may refer to animations by index: the promanim "
+                           "animation goes last so the rig's clips keep their indices");
+    }
+
+    // Left-out clips and textures take the accessors, buffer views and bytes only they used with them.
+    std::set<std::int64_t> accessor_candidates, view_candidates;
+    bool dropped = false;
+    if (!effective.keep_rig_animations && doc.contains("animations")) {
+        accessor_candidates = drop_rig_animations(doc);
+        dropped = true;
+    }
+    if (!effective.keep_textures && (doc.contains("images") || doc.contains("textures") || doc.contains("samplers"))) {
+        view_candidates = drop_textures(doc);
+        external_images.clear();
+        dropped = true;
+    }
+    std::vector<bool> repacked(buffers.size(), false);
+    if (dropped) {
+        drop_unused(doc, accessor_candidates, view_candidates);
+        repacked = repack_buffers(doc, buffers);
+    }
+    if (!doc.contains("buffers")) doc["buffers"] = json::array();
+    if (glb) {
+        merge_into_bin_chunk(doc, buffers, external_images);
+        repacked.assign(buffers.size(), false);  // the merged buffers all become the BIN chunk
+    }
 
     // New data goes at the end of buffer 0 when it holds data (in a GLB it must be the BIN chunk),
     // otherwise into a new buffer: existing byte offsets never move.
@@ -306,7 +569,7 @@ WriteStats write_animated_gltf(const RigDocument& rig, const Tracks& tracks, con
     std::size_t base = doc["buffers"][target_index]["byteLength"].get<std::size_t>();
     base = (base + 15) / 16 * 16;
     // append_animation adds top-level keys, which may move doc's members: no references across it.
-    Appended added = append_animation(doc, tracks, options, target, base);
+    Appended added = append_animation(doc, tracks, effective, target, base);
     if (!added.bytes.empty()) {
         Bytes& target_bytes = *buffers[target_index];
         target_bytes.resize(base, 0);
@@ -320,7 +583,8 @@ WriteStats write_animated_gltf(const RigDocument& rig, const Tracks& tracks, con
     for (std::size_t i = 0; i < buffers.size(); ++i) {
         if (!buffers[i]) continue;  // a fallback buffer stays without data
         json& b = doc["buffers"][i];
-        const bool unchanged_data_uri = !(i == target_index && target_changed) && b.contains("uri") &&
+        const bool unchanged_data_uri = !(i == target_index && target_changed) && !(i < repacked.size() && repacked[i]) &&
+                                        b.contains("uri") &&
                                         b["uri"].get<std::string>().rfind("data:", 0) == 0;
         if (glb && i == 0) {
             b.erase("uri");  // carried by the BIN chunk
@@ -336,15 +600,16 @@ WriteStats write_animated_gltf(const RigDocument& rig, const Tracks& tracks, con
     }
     // In a .gltf, external image files become data URIs with their bytes unchanged, so the output does
     // not depend on files beside the input (a GLB carries them in its BIN chunk, see above).
-    for (std::size_t i = 0; i < src.external_images.size() && !glb; ++i) {
-        if (!src.external_images[i]) continue;
+    for (std::size_t i = 0; i < external_images.size() && !glb; ++i) {
+        if (!external_images[i]) continue;
         json& image = doc["images"][i];
-        const std::string mime = image_mime(image, *src.external_images[i]);
-        image["uri"] = encode_data_uri(*src.external_images[i], mime);
+        const std::string mime = image_mime(image, *external_images[i]);
+        image["uri"] = encode_data_uri(*external_images[i], mime);
     }
 
     WriteStats stats;
     stats.channels = added.channels;
+    stats.warnings = std::move(warnings);
     if (glb) {
         const bool has_bin = !buffers.empty() && buffers[0].has_value();
         const Bytes file = make_glb(doc.dump(), has_bin ? &*buffers[0] : nullptr);

@@ -102,7 +102,8 @@ Profile load_profile_with(const std::filesystem::path& path, std::optional<doubl
 
 // The stages after scheduling, shared by the main command and `bake`.
 void bake_and_write(const Schedule& schedule, const RigDocument& rig, const Rig& scene, const Profile& profile,
-                    const std::filesystem::path& output, BufferStorage buffers, RunReport& report, StageClock& clock) {
+                    const std::filesystem::path& output, BufferStorage buffers, const OutputChoices& choices,
+                    RunReport& report, StageClock& clock) {
     check_invariants(validate(schedule), "the schedule");
     report.blinks = schedule.blinks.size();
     report.clips = schedule.clips.size();
@@ -116,9 +117,12 @@ void bake_and_write(const Schedule& schedule, const RigDocument& rig, const Rig&
 
     WriteOptions options;
     options.animation_name = profile.animation.name;
-    options.keep_rig_animations = profile.animation.keep_rig_animations;
+    options.place = choices.place.value_or(profile.animation.first ? AnimationPlace::First : AnimationPlace::Last);
+    options.keep_rig_animations = choices.keep_source_clips.value_or(profile.animation.keep_rig_animations);
+    options.keep_textures = choices.keep_textures;
     options.gltf_buffers = buffers;
     const WriteStats written = write_animated_gltf(rig, tracks, options, output);
+    for (const std::string& w : written.warnings) report.warnings.push_back(w);
     report.channels = written.channels;
     report.bytes_written = written.bytes_written;
     if (written.channels == 0) report.warnings.push_back("nothing was animated: the output has no promanim animation");
@@ -177,7 +181,7 @@ RunReport run_pipeline(const RunRequest& request) {
     const Schedule schedule = schedule_behaviour(analysis, scene, profile, profile.animation.seed);
     clock.lap("schedule");
 
-    bake_and_write(schedule, rig, scene, profile, request.output, request.gltf_buffers, report, clock);
+    bake_and_write(schedule, rig, scene, profile, request.output, request.gltf_buffers, request.choices, report, clock);
     if (request.tags_out)
         write_file_atomically(*request.tags_out, export_tags(analysis, TagFormat::Json, request.audio.filename().string()));
     if (request.schedule_out) write_file_atomically(*request.schedule_out, schedule_to_json(schedule));
@@ -215,7 +219,7 @@ RunReport run_bake(const BakeRequest& request) {
             throw Error(ErrorKind::Profile, name + ": clip \"" + c.clip + "\" is not in rig " + request.rig.string());
     report.audio_s = schedule.duration_s;
     clock.lap("read");
-    bake_and_write(schedule, rig, scene, profile, request.output, request.gltf_buffers, report, clock);
+    bake_and_write(schedule, rig, scene, profile, request.output, request.gltf_buffers, request.choices, report, clock);
     return report;
 }
 

@@ -168,8 +168,15 @@ std::vector<KeySpec> make_schema() {
         "bake rate: keys sit on integer frames at this rate (--fps overrides)");
     integer("animation.seed", [](Profile& p) -> std::uint64_t& { return p.animation.seed; }, "", 0, 9007199254740992.0,
             "seed of every random choice (blinks, gaze, clip choice); --seed replaces it");
+    s.push_back({"animation.index", Type::Choice, "", 0, 0, {"first", "last"},
+                 "place of the added animation: \"first\" = animation 0, the rig's clips follow in their order "
+                 "(Blender makes animation 0 the active action, autoplaying viewers start it), \"last\" = after "
+                 "the rig's clips, which keep their indices (--animation-index overrides)",
+                 [](const Profile& p) { return json(p.animation.first ? "first" : "last"); },
+                 [](Profile& p, const JsonValue& v) { p.animation.first = v.choice({"first", "last"}) == "first"; }});
     boolean("animation.keep_rig_animations", [](Profile& p) -> bool& { return p.animation.keep_rig_animations; },
-            "keep the rig's own animations in the output (false drops them)");
+            "keep the rig's own animations in the output (false drops them and the data only they used; "
+            "--no-source-clips overrides)");
 
     integer("decode.analysis_rate_hz", [](Profile& p) -> int& { return p.decode.analysis_rate_hz; }, "Hz", 8000,
             48000, "rate the audio is resampled to before analysis");

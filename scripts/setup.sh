@@ -11,8 +11,11 @@ cd "$(dirname "$0")/.."
 build_packages=(build-essential cmake pkg-config libtinygltf-dev libglm-dev libsndfile1-dev libeigen3-dev
                 libcli11-dev catch2 nlohmann-json3-dev libsamplerate0-dev)
 # sox and espeak-ng make test audio, praat is the pitch/intensity oracle, time measures benchmarks,
-# parallel runs the batch recipe test, chromium + nodejs/npm run the validator and the report test.
-test_packages=(sox libsox-fmt-all espeak-ng praat time parallel chromium nodejs npm)
+# parallel runs the batch recipe test, chromium + nodejs/npm run the validator, the report test and the
+# three.js client test, blender + python3-numpy (its glTF importer needs numpy) the Blender import test.
+# Blender is the big one: on this machine (chromium already present) 150 packages, 627 MB installed
+# (79.5 MB downloaded, the rest was cached), 159 s for `apt-get install blender`, 21 s for python3-numpy.
+test_packages=(sox libsox-fmt-all espeak-ng praat time parallel chromium nodejs npm blender python3-numpy)
 fuzz_packages=(clang-14 libclang-rt-14-dev)
 
 packages=("${build_packages[@]}")
@@ -38,7 +41,7 @@ fi
 if [[ "${1:-}" != "--build" ]]; then
   # npm ci only when the installed tree is missing or older than the lockfile.
   if [[ ! -f node_modules/.package-lock.json || package-lock.json -nt node_modules/.package-lock.json ]]; then
-    echo "setup: npm ci (gltf-validator and playwright-core from package-lock.json)"
+    echo "setup: npm ci (gltf-validator, playwright-core, three and @pixiv/three-vrm from package-lock.json)"
     npm ci --no-audit --no-fund --loglevel=error >/dev/null
   fi
 fi

@@ -44,3 +44,24 @@ else()
   add_test(NAME report_in_chromium COMMAND sh -c "echo 'SKIP: node is missing'; exit 77")
 endif()
 set_tests_properties(report_in_chromium PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS "batch;browser")
+
+# Real clients on the example's output: Debian's Blender imports it headless (tests/blender_test.sh,
+# which also writes Blender's samples), then three.js GLTFLoader + three-vrm in chromium plays the same
+# files and compares with Blender and the schedule (tests/test_threejs.mjs, after Blender: a fixture).
+# They test the file, not promanim's memory safety: registered in the normal build only, not again
+# under the sanitizers (PROMANIM_SANITIZE, scripts/test.sh's second run). Missing tools skip (77).
+if(NOT PROMANIM_SANITIZE)
+  set(PROMANIM_CLIENT_WORK ${CMAKE_CURRENT_BINARY_DIR}/clients)
+  add_test(NAME blender_import
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/blender_test.sh $<TARGET_FILE:promanim> ${PROJECT_SOURCE_DIR} ${PROMANIM_CLIENT_WORK})
+  set_tests_properties(blender_import PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 LABELS "clients;blender"
+    FIXTURES_SETUP client_files)
+  if(PROMANIM_NODE)
+    add_test(NAME threejs_in_chromium
+      COMMAND ${PROMANIM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/test_threejs.mjs $<TARGET_FILE:promanim> ${PROJECT_SOURCE_DIR} ${PROMANIM_CLIENT_WORK})
+  else()
+    add_test(NAME threejs_in_chromium COMMAND sh -c "echo 'SKIPPED (tool: node): node is missing'; exit 77")
+  endif()
+  set_tests_properties(threejs_in_chromium PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS "clients;browser"
+    FIXTURES_REQUIRED client_files)
+endif()

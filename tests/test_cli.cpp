@@ -7,6 +7,10 @@
 
 #include <cmath>
 
+#include <nlohmann/json.hpp>
+
+#include "promanim/rig.hpp"
+#include "gltf/gltf_source.hpp"
 #include "test_support.hpp"
 
 using namespace promanim;
@@ -196,4 +200,85 @@ TEST_CASE("an existing output is replaced only by a complete new file", "[cli]")
     CHECK(test::read_text(out) == "old");
     REQUIRE(test::run_promanim(animate_args(audio, out)).exit_code == 0);
     CHECK(test::read_text(out).substr(0, 4) == "glTF");
+}
+
+namespace {
+
+std::vector<std::string> animation_names(const fs::path& file) {
+    const RigDocument doc = read_rig(file, RigLimits{});
+    std::vector<std::string> names;
+    if (doc.source().json.contains("animations"))
+        for (const auto& a : doc.source().json["animations"]) names.push_back(a.value("name", std::string()));
+    return names;
+}
+
+}  // namespace
+
+TEST_CASE("the animate, bake and batch commands put the baked animation first and honour the output options",
+          "[cli]") {
+    PROMANIM_REQUIRE_TOOL("gltf-validator");
+    test::TempDir dir("outputopts");
+    const fs::path audio = write_speechlike(dir / "a.wav");
+    const std::size_t rig_clips = animation_names(test::bundled_rig()).size();
+    REQUIRE(rig_clips > 1);
+    auto animate = [&](const std::string& name, std::vector<std::string> extra) {
+        auto args = animate_args(audio, dir / name);
+        args.insert(args.end(), extra.begin(), extra.end());
+        const auto r = test::run_promanim(args);
+        INFO(r.err);
+        REQUIRE(r.exit_code == 0);
+        const auto report = test::validate_gltf(dir / name);
+        REQUIRE(report);
+        INFO(name << ": " << report->raw.substr(0, 2000));
+        CHECK(report->errors == 0);
+        CHECK(report->warnings == 0);
+        return animation_names(dir / name);
+    };
+    const auto first = animate("first.glb", {"--schedule-out", (dir / "s.json").string()});
+    REQUIRE(first.size() == rig_clips + 1);
+    CHECK(first.front() == "promanim");
+    CHECK(first[1] == animation_names(test::bundled_rig()).front());
+    const auto last = animate("last.glb", {"--animation-index", "last"});
+    REQUIRE(last.size() == rig_clips + 1);
+    CHECK(last.back() == "promanim");
+    const auto alone = animate("alone.glb", {"--no-source-clips", "--no-textures"});
+    CHECK(alone == std::vector<std::string>{"promanim"});
+    CHECK(fs::file_size(dir / "alone.glb") < fs::file_size(dir / "first.glb"));
+    // A bad value is a usage error.
+    auto bad = animate_args(audio, dir / "bad.glb");
+    bad.insert(bad.end(), {"--animation-index", "middle"});
+    CHECK(test::run_promanim(bad).exit_code == 2);
+    CHECK_FALSE(fs::exists(dir / "bad.glb"));
+
+    // bake: the unedited schedule with the same options gives the same bytes as the main command.
+    auto bake = [&](const std::string& name, std::vector<std::string> extra) {
+        std::vector<std::string> args{"bake", "--schedule", (dir / "s.json").string(), "--rig", test::bundled_rig().string(),
+                                      "--profile", test::bundled_profile().string(), "-o", (dir / name).string()};
+        args.insert(args.end(), extra.begin(), extra.end());
+        const auto r = test::run_promanim(args);
+        INFO(r.err);
+        REQUIRE(r.exit_code == 0);
+        return test::read_text(dir / name);
+    };
+    CHECK(bake("baked.glb", {}) == test::read_text(dir / "first.glb"));
+    bake("baked_alone.glb", {"--no-source-clips"});
+    CHECK(animation_names(dir / "baked_alone.glb") == std::vector<std::string>{"promanim"});
+    CHECK(bake("baked_last.glb", {"--animation-index", "last"}).size() == test::read_text(dir / "last.glb").size());
+    CHECK(animation_names(dir / "baked_last.glb").back() == "promanim");
+
+    // batch: the options reach every job and a change of them makes the output out of date.
+    const fs::path out = dir / "batch";
+    auto batch = [&](std::vector<std::string> extra) {
+        std::vector<std::string> args{"batch", audio.string(), "--rig", test::bundled_rig().string(), "--profile",
+                                      test::bundled_profile().string(), "-o", out.string(), "--quiet"};
+        args.insert(args.end(), extra.begin(), extra.end());
+        const auto r = test::run_promanim(args);
+        INFO(r.out << r.err);
+        REQUIRE(r.exit_code == 0);
+        return animation_names(out / "a.glb");
+    };
+    CHECK(batch({"--no-source-clips"}) == std::vector<std::string>{"promanim"});
+    const auto batch_last = batch({"--animation-index", "last"});
+    REQUIRE(batch_last.size() == rig_clips + 1);
+    CHECK(batch_last.back() == "promanim");
 }

@@ -565,3 +565,25 @@ TEST_CASE("outputs without the rig's clips or without textures drop the data onl
             }
     }
 }
+
+TEST_CASE("a rig whose KHR_interactivity graphs may index animations keeps its clips' indices", "[gltf]") {
+    test::TempDir dir("interactivity");
+    // The bundled rig as .gltf with embedded buffers (no animation added: empty tracks), then declaring
+    // KHR_interactivity.
+    const RigDocument bundled = read_rig(test::bundled_rig(), RigLimits{});
+    WriteOptions embedded;
+    embedded.gltf_buffers = BufferStorage::Embedded;
+    write_animated_gltf(bundled, Tracks{}, embedded, dir / "plain.gltf");
+    json doc = json::parse(test::read_text(dir / "plain.gltf"));
+    REQUIRE(doc["animations"].size() == bundled.source().json["animations"].size());
+    doc["extensionsUsed"] = json::array({"KHR_interactivity"});
+    test::write_text(dir / "in.gltf", doc.dump());
+    const RigDocument in = read_rig(dir / "in.gltf", RigLimits{});
+    const WriteStats stats = write_animated_gltf(in, sample_tracks(in.rig()), WriteOptions{}, dir / "out.glb");
+    const json out = read_rig(dir / "out.glb", RigLimits{}).source().json;
+    REQUIRE(out["animations"].size() == doc["animations"].size() + 1);
+    CHECK(out["animations"].back()["name"] == "promanim");
+    CHECK(out["animations"][0] == doc["animations"][0]);
+    REQUIRE(stats.warnings.size() == 1);
+    CHECK_THAT(stats.warnings[0], Catch::Contains("KHR_interactivity"));
+}

@@ -9,12 +9,13 @@ set -eu
 exe=$1
 src=$2
 work=$3
+# Stale samples from an earlier run must not stand in for this one (the three.js test reads them).
+rm -f "$work"/*.blender.json
 if ! command -v blender >/dev/null 2>&1; then
   echo "SKIPPED (tool: blender): blender is not installed (scripts/setup.sh installs Debian's blender)"
   exit 77
 fi
 mkdir -p "$work"
-rm -f "$work"/*.blender.json
 # Blender finds its Python modules through PATH: a pyenv or virtualenv python3 ahead of /usr/bin would
 # hide Debian's numpy from it. Debian's blender is in /usr/bin.
 clean_path=/usr/bin:/bin

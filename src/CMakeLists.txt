@@ -31,6 +31,9 @@ add_library(promanim_core STATIC
   schedule/gaze.cpp
   schedule/procedural_head.cpp
   schedule/schedule_json.cpp
+  motion/pose.cpp
+  motion/base_layer.cpp
+  motion/gesture_library.cpp
   bake/tracks.cpp
   bake/bake.cpp
   bake/reduce_keys.cpp

@@ -17,6 +17,7 @@ add_executable(promanim_tests
   test_batch.cpp
   test_rigmap.cpp
   test_bad_input.cpp
+  motion_figures.cpp
 )
 target_include_directories(promanim_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(promanim_tests PRIVATE ${PROMANIM_WARNINGS})
@@ -26,6 +27,13 @@ target_compile_definitions(promanim_tests PRIVATE
   PROMANIM_MAKE_RIG_EXE="$<TARGET_FILE:promanim-make-rig>")
 target_link_libraries(promanim_tests PRIVATE promanim_allocator promanim_core Catch2::Catch2 nlohmann_json::nlohmann_json Eigen3::Eigen)
 add_dependencies(promanim_tests promanim promanim-make-rig)
+
+# The motion figures of one output, for scripts/motion_figures.sh (the same code the [rigmap] motion
+# test asserts on).
+add_executable(promanim-motion-figures motion_figures_main.cpp motion_figures.cpp)
+target_include_directories(promanim-motion-figures PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(promanim-motion-figures PRIVATE ${PROMANIM_WARNINGS})
+target_link_libraries(promanim-motion-figures PRIVATE promanim_core nlohmann_json::nlohmann_json)
 
 # --warn NoTests: a ctest entry whose filter matches no test case fails instead of passing silently
 # (a ';' in a test name splits it into entries that match nothing: four tests went unrun that way).

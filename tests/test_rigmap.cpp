@@ -2,13 +2,19 @@
 // face roles with their fallbacks, and init-profile + the main command on every shared rig.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <set>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
+#include "motion/pose.hpp"
+#include "promanim/motion.hpp"
 #include "promanim/profile.hpp"
 #include "promanim/rig.hpp"
 #include "promanim/rig_map.hpp"
+#include "motion_figures.hpp"
 #include "test_support.hpp"
 
 using namespace promanim;
@@ -366,4 +372,161 @@ TEST_CASE("init-profile then the main command works on every shared rig and the 
             CHECK(known.count(issue) == 1);
         }
     }
+}
+
+// The issue's "every humanoid moves" measures, from world joint positions of the output (read back
+// with read_rig, posed per frame; tests/motion_figures.cpp), with init-profile defaults and the
+// example speech. scripts/motion_figures.sh prints the same figures.
+TEST_CASE("every humanoid stands relaxed and gestures on the speech with init-profile defaults", "[rigmap][slow]") {
+    PROMANIM_REQUIRE_SHARED();
+    PROMANIM_REQUIRE_TOOL("gltf-validator");
+    const auto shared = test::shared_dir();
+    const std::vector<fs::path> rigs{test::bundled_rig(), *shared / "rigs" / "RobotExpressive.glb",
+                                     *shared / "rigs" / "Godette_vrm_v4.vrm",
+                                     *shared / "rigs" / "VALID_Asian_M_1_Casual.glb"};
+    test::TempDir dir("motion");
+    for (const fs::path& rig : rigs) {
+        INFO(rig);
+        const std::string stem = rig.stem().string();
+        const fs::path profile = dir / (stem + ".json"), out = dir / (stem + ".glb");
+        const fs::path tags = dir / (stem + ".tags.json"), schedule = dir / (stem + ".schedule.json");
+        const auto init = test::run_promanim({"init-profile", "--rig", rig.string(), "-o", profile.string()});
+        INFO(init.err);
+        REQUIRE(init.exit_code == 0);
+        const auto run = test::run_promanim({test::example_speech().string(), "--rig", rig.string(), "--profile",
+                                             profile.string(), "-o", out.string(), "--tags-out", tags.string(),
+                                             "--schedule-out", schedule.string()});
+        INFO(run.err);
+        REQUIRE(run.exit_code == 0);
+        const test::MotionFigures f = test::measure_motion(out, tags, schedule);
+        INFO(test::format_figures(stem, f));
+        REQUIRE(f.humanoid);
+        CHECK(f.arm_down_share >= 0.90);
+        CHECK(f.arm_gesture_share <= 0.40);
+        CHECK(f.longest_bind_hold_s <= 1.0);
+        CHECK(f.head_gestures_on_level3 >= 0.30 * f.level3_vowels);
+        REQUIRE(f.head_apexes > 0);
+        CHECK(f.head_apexes_on_peak >= 0.80 * f.head_apexes);
+        CHECK(f.arm_beats_per_min >= 4.0);
+        CHECK(f.posture_shifts_per_min >= 1.0);
+        CHECK(f.torso_penetration_frames == 0);
+        const auto before = test::validate_gltf(rig);
+        const auto after = test::validate_gltf(out);
+        REQUIRE(before);
+        REQUIRE(after);
+        const std::set<std::string> known(before->codes_and_pointers.begin(), before->codes_and_pointers.end());
+        for (const std::string& issue : after->codes_and_pointers) {
+            INFO("validator: " << issue);
+            CHECK(known.count(issue) == 1);
+        }
+    }
+}
+
+namespace {
+
+// The same skeleton with other local axes: every joint's rest rotation gains a twist of its own,
+// its children's offsets and rotations compensate, so every world position is unchanged (what a
+// Blender, Mixamo or VRM export of one character differ by).
+Rig with_other_local_axes(Rig rig) {
+    std::vector<glm::quat> extra(rig.nodes.size());
+    for (std::size_t i = 0; i < rig.nodes.size(); ++i)
+        extra[i] = glm::angleAxis(0.7f + 0.37f * static_cast<float>(i), glm::normalize(glm::vec3(0.3f + i % 3, 1.0f, -0.5f)));
+    for (std::size_t i = 0; i < rig.nodes.size(); ++i) {
+        RigNode& n = rig.nodes[i];
+        const glm::quat parent = n.parent >= 0 ? extra[static_cast<std::size_t>(n.parent)] : glm::quat(1, 0, 0, 0);
+        n.translation = glm::inverse(parent) * n.translation;
+        n.rotation = glm::normalize(glm::inverse(parent) * n.rotation * extra[i]);
+    }
+    return rig;
+}
+
+motion::Pose posed_with(const Rig& rig, const BaseLayer& base, const RigClip* clip = nullptr, double t = 0.0) {
+    motion::Pose pose(rig);
+    for (const BaseJoint& j : base.joints) pose.set_local(j.node, rig.nodes[static_cast<std::size_t>(j.node)].rotation * j.pose);
+    if (clip)
+        for (const ClipChannel& ch : clip->channels) {
+            // Library keys are every 5 % of the clip: take the key at t.
+            std::size_t k = 0;
+            while (k + 1 < ch.times.size() && ch.times[k + 1] <= t + 1e-6) ++k;
+            const float* v = &ch.values[k * 4];
+            const glm::quat delta = glm::inverse(rig.nodes[static_cast<std::size_t>(ch.node)].rotation) * glm::quat(v[3], v[0], v[1], v[2]);
+            pose.set_local(ch.node, pose.local(ch.node) * delta);
+        }
+    return pose;
+}
+
+double degrees_between(glm::vec3 a, glm::vec3 b) {
+    return glm::degrees(std::acos(std::clamp(glm::dot(glm::normalize(a), glm::normalize(b)), -1.0f, 1.0f)));
+}
+
+}  // namespace
+
+TEST_CASE("base layer: arms hang at the sides from a T-pose, an A-pose and any local axes; the library nods forward", "[rigmap]") {
+    const Rig t_pose = humanoid({"mixamorig:Hips", "mixamorig:Spine", "mixamorig:Spine2", "mixamorig:Neck", "mixamorig:Head",
+                                 "mixamorig:LeftShoulder", "mixamorig:LeftArm", "mixamorig:LeftForeArm", "mixamorig:LeftHand",
+                                 "mixamorig:RightShoulder", "mixamorig:RightArm", "mixamorig:RightForeArm",
+                                 "mixamorig:RightHand", "mixamorig:LeftUpLeg", "mixamorig:LeftLeg", "mixamorig:LeftFoot",
+                                 "mixamorig:RightUpLeg", "mixamorig:RightLeg", "mixamorig:RightFoot"});
+    Rig a_pose = t_pose;  // arms 40 deg below the horizontal in the bind
+    a_pose.nodes[6].rotation = glm::angleAxis(glm::radians(-50.0f), glm::vec3(0, 0, 1));
+    a_pose.nodes[10].rotation = glm::angleAxis(glm::radians(50.0f), glm::vec3(0, 0, 1));
+    const Profile defaults;
+    const glm::vec3 forward(0, 0, 1);
+    std::vector<glm::vec3> left_arm_dirs;
+    for (const Rig* base_rig : {&t_pose, &a_pose}) {
+        for (const Rig& rig : {*base_rig, with_other_local_axes(*base_rig)}) {
+            const RigMap map = map_rig(rig, VrmInfo{});
+            REQUIRE(is_humanoid(rig, map));
+            const BaseLayer base = make_base_layer(rig, map, defaults.base, forward);
+            REQUIRE(!base.joints.empty());
+            const motion::Pose pose = posed_with(rig, base);
+            for (auto [upper, lower, hand, outward] : {std::tuple{Role::UpperArmL, Role::LowerArmL, Role::HandL, 1.0f},
+                                                       {Role::UpperArmR, Role::LowerArmR, Role::HandR, -1.0f}}) {
+                const glm::vec3 arm = pose.world_position(map.node(lower)) - pose.world_position(map.node(upper));
+                const double from_down = degrees_between(arm, {0, -1, 0});
+                CHECK(from_down == Approx(std::hypot(defaults.base.arm_out_deg, defaults.base.arm_forward_deg)).margin(1.0));
+                CHECK(arm.x * outward > 0.0f);  // out to its own side
+                // The elbow bends forward: the hand is in front of the upper arm's line.
+                const glm::vec3 fore = pose.world_position(map.node(hand)) - pose.world_position(map.node(lower));
+                CHECK(degrees_between(fore, arm) == Approx(defaults.base.elbow_bend_deg).margin(0.5));
+                CHECK(fore.z > 0.0f);
+                if (outward > 0) left_arm_dirs.push_back(glm::normalize(arm));
+            }
+            // The head stays as bound: level, facing the front.
+            const glm::quat head_rest = motion::Pose(rig).world_rotation(map.node(Role::Head));
+            const glm::quat head_change = glm::inverse(head_rest) * pose.world_rotation(map.node(Role::Head));
+            CHECK(glm::degrees(2.0 * std::acos(std::min(1.0f, std::abs(head_change.w)))) < 0.05);
+
+            // The library's nod turns the face down by head_nod_deg at the stroke, on every convention.
+            const GestureLibrary lib = make_gesture_library(rig, map, base, defaults.gestures.library, forward);
+            const auto nod = std::find_if(lib.clips.begin(), lib.clips.end(), [](const RigClip& c) { return c.name == "promanim:head_nod"; });
+            REQUIRE(nod != lib.clips.end());
+            REQUIRE(nod->stroke_s);
+            const motion::Pose at_stroke = posed_with(rig, base, &*nod, *nod->stroke_s);
+            const glm::quat head_turn = at_stroke.world_rotation(map.node(Role::Head)) * glm::inverse(pose.world_rotation(map.node(Role::Head)));
+            const glm::vec3 face = head_turn * forward;
+            CHECK(glm::degrees(std::asin(-face.y)) == Approx(defaults.gestures.library.head_nod_deg).margin(0.1));
+            CHECK(std::abs(face.x) < 1e-3f);
+            // Every beat key keeps the forearms out of the torso.
+            const motion::Torso torso = motion::torso_of(pose, map);
+            for (const RigClip& clip : lib.clips) {
+                if (clip.name.find("beat") == std::string::npos) continue;
+                for (float t : clip.channels.front().times) {
+                    const motion::Pose p = posed_with(rig, base, &clip, t);
+                    CHECK(motion::arm_clear_of_torso(p, map, 'L', torso));
+                    CHECK(motion::arm_clear_of_torso(p, map, 'R', torso));
+                }
+            }
+        }
+    }
+    // Same world directions whatever the bind pose and the local axes.
+    for (const glm::vec3& d : left_arm_dirs) CHECK(degrees_between(d, left_arm_dirs.front()) < 0.5);
+
+    // A non-humanoid gets nothing.
+    RigBuilder tail;
+    tail.add("root", -1, {0, 0, 0});
+    tail.add("tail", 0, {0, 0, -1});
+    const RigMap none = map_rig(tail.rig, VrmInfo{});
+    CHECK(make_base_layer(tail.rig, none, defaults.base, forward).empty());
+    CHECK(make_gesture_library(tail.rig, none, BaseLayer{}, defaults.gestures.library, forward).clips.empty());
 }

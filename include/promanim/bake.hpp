@@ -3,6 +3,7 @@
 
 #include <cstddef>
 
+#include "promanim/motion.hpp"
 #include "promanim/profile.hpp"
 #include "promanim/rig.hpp"
 #include "promanim/schedule.hpp"
@@ -16,7 +17,9 @@ struct ReduceStats {
 };
 
 // One key per frame from 0 to ceil(duration * fps) for every channel a driven controller touches.
-Tracks bake(const Schedule& schedule, const Rig& rig, const Profile& profile, double fps);
+// `base` is the layer under everything (make_base_layer); empty = the rest pose, as for non-humanoids.
+Tracks bake(const Schedule& schedule, const Rig& rig, const Profile& profile, double fps,
+            const BaseLayer& base = BaseLayer{});
 
 // Removes keys that linear interpolation (slerp for rotations) reproduces within the tolerance of the
 // channel type, never dropping the first or last key or a local extremum of any component, so peaks

@@ -44,9 +44,15 @@ struct Controllers {
     ControllerList look_up, look_down, look_left, look_right;            // gaze by morphs when no eye joints
 };
 
+// Where a character set's clips come from: the built-in gesture library (src/motion/), the rig's own
+// clips, or both. Auto = the library only when the set lists no clip of the rig.
+enum class LibraryUse { Auto, Mix, Only, Off };
+const char* to_string(LibraryUse use);
+
 // One character set of the gesture space (section 4): its clips, its mask and how often it moves.
 struct ClipSetParams {
     bool enabled = true;
+    LibraryUse library = LibraryUse::Auto;
     std::vector<std::string> clips;   // the rig's clips this set may play (the profile's subset, 4.3)
     std::vector<std::string> nodes;   // mask: nodes the set may move; empty = every node its clips key
     int min_level = 0;                // vowels of lower prominence never get a clip; [0, 3]
@@ -78,6 +84,26 @@ struct ProceduralHeadParams {
     double duration_s = 0.9;     // [0.2, 3] s, stroke at 40 %
 };
 
+// The built-in gesture library (src/motion/gesture_library.cpp): clips generated in the character's own
+// frame from the role map and the rest pose, layered on the base pose. Degrees are world-space turns.
+struct LibraryParams {
+    double head_nod_deg = 8.0;        // nod: down by this much at the stroke and back; [0, 30] deg
+    double head_tilt_deg = 7.0;       // tilt to either side; [0, 30] deg
+    double head_turn_deg = 8.0;       // turn to either side; [0, 45] deg
+    double head_shake_deg = 7.0;      // first swing of a shake (the next ones decay); [0, 30] deg
+    double head_duration_s = 0.8;     // one head movement, stroke at 40 %; [0.3, 3] s
+    double beat_lift_deg = 30.0;      // preparation: elbow flex that raises the hand into gesture space; [0, 90] deg
+    double beat_raise_deg = 10.0;     // preparation: upper arm forward; [0, 60] deg
+    double beat_deg = 12.0;           // stroke: the forearm's downward beat; [0, 45] deg
+    double beat_duration_s = 0.75;    // preparation + stroke + hold + retraction; [0.3, 3] s
+    double posture_lean_deg = 3.0;    // body posture shift: spine and chest lean; [0, 20] deg
+    double posture_twist_deg = 3.0;   // body posture shift: twist about the vertical; [0, 30] deg
+    double posture_duration_s = 3.5;  // one posture shift, in and out; [1, 20] s
+    double weight_knee_deg = 8.0;     // weight shift: the free leg's knee bends this much; [0, 30] deg
+    double weight_duration_s = 4.0;   // one weight shift; [1, 20] s
+    double prominence_amplitude = 0.3;  // a level-2 vowel's gesture is this much smaller than a level-3 one; [0, 1]
+};
+
 struct GestureParams {
     // Head on level-3 vowels (the paper's default); body and legs by the frequency slider over all
     // vowels with long blends; arms on level 2 and 3.
@@ -86,11 +112,29 @@ struct GestureParams {
     ClipSetParams arms = clip_set(2, 0.6, 0.4, 0.25);
     ClipSetParams legs = clip_set(0, 0.03, 3.0, 0.6);
     ProceduralHeadParams procedural_head;
+    LibraryParams library;
     double head_repeat = 0.6;         // chance the previous head clip repeats within a locution group (Kendon); [0, 1]
     std::vector<std::pair<std::string, std::string>> exclusions;  // (head clip, arm clip) never overlap
     bool emotion = true;              // activation scales amplitude and frequency (beyond the paper)
     double emotion_amplitude_min = 0.8, emotion_amplitude_max = 1.2;  // at activation -1 / +1; [0, 2]
     double emotion_frequency_min = 0.6, emotion_frequency_max = 1.0;  // [0, 1]
+};
+
+// The base layer under every gesture of a humanoid (src/motion/base_layer.cpp): a relaxed standing
+// pose computed from the role map and the rest pose (whatever the bind pose), breathing and a slow sway.
+struct BaseParams {
+    bool enabled = true;              // humanoids only: a rig without mapped arms and head keeps its rest pose
+    std::string idle_clip;            // a rig clip looped as the base instead of the computed pose; "" = computed
+    double arm_out_deg = 9.0;         // upper arm from straight down, out to the side; [0, 45] deg
+    double arm_forward_deg = 4.0;     // upper arm from straight down, forward; [-20, 30] deg
+    double elbow_bend_deg = 14.0;     // [0, 60] deg
+    double wrist_bend_deg = 6.0;      // [0, 40] deg
+    double finger_curl_deg = 10.0;    // per finger joint below the hand (thumbs half); [0, 40] deg
+    double breaths_per_min = 12.0;    // [0, 40] /min; 0 = no breathing
+    double breath_chest_deg = 1.2;    // chest and spine pitch at full inhale; [0, 10] deg
+    double breath_shoulder_deg = 1.5; // shoulders rise at full inhale; [0, 10] deg
+    double sway_period_s = 11.0;      // slow sway and weight shift of the upper body; [2, 60] s
+    double sway_deg = 1.0;            // [0, 10] deg
 };
 
 struct BrowParams {
@@ -171,6 +215,7 @@ struct Profile {
     Controllers controllers;
     LipSyncParams lipsync;
     BlinkParams blinks;
+    BaseParams base;
     GestureParams gestures;
     BrowParams brows;
     MouthParams mouth;

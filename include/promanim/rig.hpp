@@ -53,6 +53,9 @@ struct RigClip {
     std::optional<double> stroke_s;         // the clip's apex from its extras.stroke_s, when the author gave one
     // Clips whose data sits in compressed buffer views (EXT_meshopt_compression) cannot be sampled.
     std::optional<std::string> unavailable_reason;
+    // promanim's gesture library (src/motion/): the clip's rotations are deltas on top of the base layer
+    // (rest * delta), so the baker multiplies them onto it; a rig's own clip replaces the base in its mask.
+    bool layered = false;
 };
 
 struct Rig {

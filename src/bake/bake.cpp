@@ -1,4 +1,5 @@
-// Bakes the schedule onto integer frames. Layers, in order: the character sets' clips (body, legs,
+// Bakes the schedule onto integer frames. Layers, in order: the base layer (a humanoid's standing pose,
+// breathing and sway, or a looped idle clip), the character sets' clips (body, legs,
 // arms, head; each within its mask, cross-faded with the rest pose or the previous clip), then the
 // procedural face channels on top (gaze on eye joints and head, the jaw node, blinks, brows, mouth).
 // Rotations compose as deltas from the rest pose, translations add as offsets, morph weights add;
@@ -221,8 +222,67 @@ std::vector<int> mask_of(const ClipSetParams& set, const Rig& rig) {
     return {nodes.begin(), nodes.end()};
 }
 
+// The base layer goes in first: every other layer composes onto it. A procedural base is the static
+// standing pose times its waves per frame; an idle clip loops from t = 0.
+void bake_base(ChannelSet& channels, const Rig& rig, const BaseLayer& base, double fps) {
+    const std::int32_t frames = channels.frames();
+    if (base.idle_clip >= 0) {
+        const RigClip& clip = rig.clips[static_cast<std::size_t>(base.idle_clip)];
+        if (clip.duration_s <= 0.0) return;
+        for (const ClipChannel& ch : clip.channels) {
+            if (ch.path != TrackPath::Rotation && ch.path != TrackPath::Translation) continue;
+            const RigNode& node = rig.nodes[static_cast<std::size_t>(ch.node)];
+            const glm::quat rest_inverse = glm::inverse(node.rotation);
+            for (std::int32_t f = 0; f < frames; ++f) {
+                float v[4];
+                ClipSampler::sample(ch, std::fmod(f / fps, clip.duration_s), v);
+                if (ch.path == TrackPath::Rotation)
+                    channels.rotation(ch.node)[static_cast<std::size_t>(f)] = rest_inverse * glm::quat(v[3], v[0], v[1], v[2]);
+                else
+                    channels.translation(ch.node)[static_cast<std::size_t>(f)] = glm::vec3(v[0], v[1], v[2]) - node.translation;
+            }
+        }
+        return;
+    }
+    for (const BaseJoint& j : base.joints) {
+        std::vector<glm::quat>& r = channels.rotation(j.node);
+        if (j.waves.empty()) {
+            std::fill(r.begin(), r.end(), j.pose);
+            continue;
+        }
+        constexpr double kTwoPi = 6.283185307179586;
+        for (std::int32_t f = 0; f < frames; ++f) {
+            const double t = f / fps;
+            glm::quat q = j.pose;
+            for (const BaseWave& w : j.waves) {
+                const double deg = w.bias_deg + w.amplitude_deg * std::sin(kTwoPi * w.rate_hz * t + w.phase);
+                q = q * glm::angleAxis(static_cast<float>(glm::radians(deg)), w.axis);
+            }
+            r[static_cast<std::size_t>(f)] = q;
+        }
+    }
+}
+
+// Whether a channel holds its joint at the rest pose for the whole clip: every rotation key within
+// 2 deg of the rest rotation, every translation key within 1 % of the rest offset.
+bool holds_rest(const ClipChannel& ch, const RigNode& node) {
+    const std::size_t n = ch.components;
+    if (n == 0) return true;
+    for (std::size_t k = 0; (k + 1) * n <= ch.values.size(); ++k) {
+        const float* v = &ch.values[k * n];
+        if (ch.path == TrackPath::Rotation) {
+            const float d = std::abs(glm::dot(glm::normalize(node.rotation), glm::normalize(glm::quat(v[3], v[0], v[1], v[2]))));
+            if (2.0 * std::acos(std::min(1.0f, d)) > glm::radians(2.0)) return false;
+        } else if (glm::distance(glm::vec3(v[0], v[1], v[2]), node.translation) >
+                   0.01f * std::max(glm::length(node.translation), 1e-6f)) {
+            return false;
+        }
+    }
+    return true;
+}
+
 void bake_clip_set(ChannelSet& channels, const Rig& rig, const std::vector<const ClipEvent*>& events,
-                   const std::vector<int>& mask, double fps) {
+                   const std::vector<int>& mask, const BaseLayer& base, double fps) {
     if (events.empty() || mask.empty()) return;
     const std::set<int> in_mask(mask.begin(), mask.end());
     // Per node in the mask: the running delta, cross-faded from event to event.
@@ -242,8 +302,14 @@ void bake_clip_set(ChannelSet& channels, const Rig& rig, const std::vector<const
         for (const ClipChannel& ch : clip.channels) {
             if (!in_mask.count(ch.node)) continue;  // a head clip never moves the arms
             if (ch.path != TrackPath::Rotation && ch.path != TrackPath::Translation) continue;
+            // On a base, a rig clip's channel that holds still (the resting arm of a one-handed clip,
+            // keyed at its bind pose) leaves the base showing instead of pulling the joint back to bind.
+            if (!clip.layered && !base.empty() && holds_rest(ch, rig.nodes[static_cast<std::size_t>(ch.node)])) continue;
             const RigNode& node = rig.nodes[static_cast<std::size_t>(ch.node)];
             const glm::quat rest_inverse = glm::inverse(node.rotation);
+            // A library clip adds its delta on top of the base; a rig's own clip was authored from the
+            // rest pose, so it takes the base pose back out and shows as authored (plus the base's waves).
+            const glm::quat base_inverse = clip.layered ? glm::quat(1, 0, 0, 0) : glm::inverse(base.pose_of(ch.node));
             for (std::int32_t f = std::max(first, 0); f <= last; ++f) {
                 const double t = f / fps;
                 const double fade = std::min(e->blend_in_s > 0 ? smoothstep((t - e->start_s) / e->blend_in_s) : 1.0,
@@ -252,7 +318,8 @@ void bake_clip_set(ChannelSet& channels, const Rig& rig, const std::vector<const
                 ClipSampler::sample(ch, (t - e->start_s) * e->speed, v);
                 if (ch.path == TrackPath::Rotation) {
                     auto& r = dense(rot, ch.node, glm::quat(1, 0, 0, 0));
-                    const glm::quat delta = scale_rotation(rest_inverse * glm::quat(v[3], v[0], v[1], v[2]), e->weight);
+                    const glm::quat delta =
+                        base_inverse * scale_rotation(rest_inverse * glm::quat(v[3], v[0], v[1], v[2]), e->weight);
                     r[static_cast<std::size_t>(f)] = glm::slerp(r[static_cast<std::size_t>(f)], delta, static_cast<float>(fade));
                 } else {
                     auto& tr = dense(trans, ch.node, glm::vec3(0.0f));
@@ -346,7 +413,7 @@ const ControllerList* shape_controllers(const Controllers& c, const std::string&
 
 }  // namespace
 
-Tracks bake(const Schedule& schedule, const Rig& rig, const Profile& profile, double fps) {
+Tracks bake(const Schedule& schedule, const Rig& rig, const Profile& profile, double fps, const BaseLayer& base) {
     // Frame f is at f / fps seconds; the last frame is the first at or after the end of the audio,
     // so the animation covers all of it (the epsilon keeps an exact multiple from adding a frame).
     const auto last = static_cast<std::int32_t>(std::ceil(schedule.duration_s * fps - 1e-9));
@@ -354,6 +421,7 @@ Tracks bake(const Schedule& schedule, const Rig& rig, const Profile& profile, do
     auto time_of = [fps](std::int32_t f) { return static_cast<double>(f) / fps; };
     ChannelSet channels(rig, frames);
     const Controllers& c = profile.controllers;
+    bake_base(channels, rig, base, fps);
 
     // Character sets, each within its mask; sets compose in a fixed order.
     const std::pair<const char*, const ClipSetParams*> sets[] = {{"body", &profile.gestures.body},
@@ -364,7 +432,7 @@ Tracks bake(const Schedule& schedule, const Rig& rig, const Profile& profile, do
         std::vector<const ClipEvent*> events;
         for (const ClipEvent& e : schedule.clips)
             if (e.set == name && rig.find_clip(e.clip) >= 0) events.push_back(&e);
-        bake_clip_set(channels, rig, events, mask_of(*set, rig), fps);
+        bake_clip_set(channels, rig, events, mask_of(*set, rig), base, fps);
     }
 
     bake_gaze(channels, rig, profile, schedule.gaze, fps);

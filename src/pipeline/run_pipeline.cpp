@@ -8,8 +8,10 @@
 #include "promanim/audio.hpp"
 #include "promanim/bake.hpp"
 #include "promanim/error.hpp"
+#include "promanim/motion.hpp"
 #include "promanim/profile.hpp"
 #include "promanim/report.hpp"
+#include "promanim/rig_map.hpp"
 #include "promanim/schedule.hpp"
 #include "profile/json_reader.hpp"
 
@@ -74,6 +76,32 @@ std::vector<std::string> unmet_behaviours(const Profile& p, const Rig& rig) {
     return out;
 }
 
+// What a run animates with beyond the profile: for a humanoid, the base layer and the gesture library
+// (pure functions of the rig, its role map and the profile), joined to a working copy of the rig view
+// and to the effective gesture parameters. The written file is the untouched source document.
+struct Scene {
+    Rig rig;
+    Profile profile;  // the loaded profile with each set's clip list after its library choice
+    BaseLayer base;
+    std::vector<std::string> warnings;
+};
+
+Scene make_scene(const RigDocument& doc, const Profile& profile) {
+    Scene scene{doc.rig(), profile, {}, {}};
+    const RigMap map = map_rig(doc.rig(), read_vrm_info(doc));
+    scene.base = make_base_layer(doc.rig(), map, profile.base, profile.gaze.forward);
+    GestureLibrary library = make_gesture_library(doc.rig(), map, scene.base, profile.gestures.library, profile.gaze.forward);
+    scene.warnings = scene.base.notes;
+    scene.warnings.insert(scene.warnings.end(), library.notes.begin(), library.notes.end());
+    for (RigClip& clip : library.clips) scene.rig.clips.push_back(std::move(clip));
+    scene.profile.gestures = with_library(profile.gestures, library, scene.rig);
+    // Procedural head clips on a named joint, for a rig that is not a humanoid and has no head clips.
+    if (add_procedural_head(scene.rig, scene.profile.gestures, profile.gaze.forward))
+        scene.warnings.push_back("no head clips: procedural nods, tilts and turns on \"" +
+                                 profile.gestures.procedural_head.node + "\" stand in");
+    return scene;
+}
+
 }  // namespace
 
 void check_output_path(const std::filesystem::path& output, const std::vector<std::filesystem::path>& inputs) {
@@ -101,12 +129,13 @@ Profile load_profile_with(const std::filesystem::path& path, std::optional<doubl
 }
 
 // The stages after scheduling, shared by the main command and `bake`.
-void bake_and_write(const Schedule& schedule, const RigDocument& rig, const Rig& scene, const Profile& profile,
+void bake_and_write(const Schedule& schedule, const RigDocument& rig, const Scene& scene,
                     const std::filesystem::path& output, BufferStorage buffers, RunReport& report, StageClock& clock) {
+    const Profile& profile = scene.profile;
     check_invariants(validate(schedule), "the schedule");
     report.blinks = schedule.blinks.size();
     report.clips = schedule.clips.size();
-    Tracks tracks = bake(schedule, scene, profile, profile.animation.fps);
+    Tracks tracks = bake(schedule, scene.rig, profile, profile.animation.fps, scene.base);
     check_invariants(validate(tracks), "the baked tracks");
     const ReduceStats reduced = reduce_keys(tracks, profile.bake);
     check_invariants(validate(tracks), "the reduced tracks");
@@ -155,7 +184,9 @@ RunReport run_pipeline(const RunRequest& request) {
     const RigDocument rig = read_rig(request.rig, request.rig_limits);
     report.warnings = rig.rig().warnings;
     check_profile_against_rig(profile, rig.rig());
-    for (const std::string& w : unmet_behaviours(profile, rig.rig())) report.warnings.push_back(w);
+    const Scene scene = make_scene(rig, profile);
+    for (const std::string& w : scene.warnings) report.warnings.push_back(w);
+    for (const std::string& w : unmet_behaviours(scene.profile, scene.rig)) report.warnings.push_back(w);
     clock.lap("read profile and rig");
 
     const Audio audio = decode_audio(request.audio, profile.decode);
@@ -168,16 +199,10 @@ RunReport run_pipeline(const RunRequest& request) {
     for (const std::string& w : analysis.warnings) report.warnings.push_back(w);
     clock.lap("analyse");
 
-    // Procedural head clips, when asked for, join a working copy of the rig view (the written file is
-    // the untouched source document).
-    Rig scene = rig.rig();
-    if (add_procedural_head(scene, profile.gestures, profile.gaze.forward))
-        report.warnings.push_back("no head clips: procedural nods, tilts and turns on \"" +
-                                  profile.gestures.procedural_head.node + "\" stand in");
-    const Schedule schedule = schedule_behaviour(analysis, scene, profile, profile.animation.seed);
+    const Schedule schedule = schedule_behaviour(analysis, scene.rig, scene.profile, profile.animation.seed);
     clock.lap("schedule");
 
-    bake_and_write(schedule, rig, scene, profile, request.output, request.gltf_buffers, report, clock);
+    bake_and_write(schedule, rig, scene, request.output, request.gltf_buffers, report, clock);
     if (request.tags_out)
         write_file_atomically(*request.tags_out, export_tags(analysis, TagFormat::Json, request.audio.filename().string()));
     if (request.schedule_out) write_file_atomically(*request.schedule_out, schedule_to_json(schedule));
@@ -200,8 +225,7 @@ RunReport run_bake(const BakeRequest& request) {
     const RigDocument rig = read_rig(request.rig, request.rig_limits);
     report.warnings = rig.rig().warnings;
     check_profile_against_rig(profile, rig.rig());
-    Rig scene = rig.rig();
-    add_procedural_head(scene, profile.gestures, profile.gaze.forward);
+    const Scene scene = make_scene(rig, profile);
     const std::string name = request.schedule.string();
     const Schedule schedule = schedule_from_json(read_text_file(request.schedule, ErrorKind::Profile, "schedule"), name);
     // An edited schedule is user input: its problems are the user's to fix, not internal errors.
@@ -211,11 +235,11 @@ RunReport run_bake(const BakeRequest& request) {
         throw Error(ErrorKind::Profile, message);
     }
     for (const ClipEvent& c : schedule.clips)
-        if (scene.find_clip(c.clip) < 0)
+        if (scene.rig.find_clip(c.clip) < 0)
             throw Error(ErrorKind::Profile, name + ": clip \"" + c.clip + "\" is not in rig " + request.rig.string());
     report.audio_s = schedule.duration_s;
     clock.lap("read");
-    bake_and_write(schedule, rig, scene, profile, request.output, request.gltf_buffers, report, clock);
+    bake_and_write(schedule, rig, scene, request.output, request.gltf_buffers, report, clock);
     return report;
 }
 

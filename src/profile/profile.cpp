@@ -16,6 +16,16 @@
 
 namespace promanim {
 
+const char* to_string(LibraryUse use) {
+    switch (use) {
+    case LibraryUse::Auto: return "auto";
+    case LibraryUse::Mix: return "mix";
+    case LibraryUse::Only: return "only";
+    case LibraryUse::Off: return "off";
+    }
+    return "auto";
+}
+
 namespace {
 
 using json = nlohmann::ordered_json;
@@ -28,6 +38,8 @@ const char* to_string(BlinkInterval mode) {
     }
     return "itype";
 }
+
+const LibraryUse kLibraryUses[] = {LibraryUse::Auto, LibraryUse::Mix, LibraryUse::Only, LibraryUse::Off};
 
 json controller_to_json(const Controller& c) {
     switch (c.kind) {
@@ -364,6 +376,34 @@ std::vector<KeySpec> make_schema() {
                                                             : BlinkInterval::JType;
                  }});
 
+    boolean("base.enabled", [](Profile& p) -> bool& { return p.base.enabled; },
+            "humanoids stand in a relaxed pose computed from the role map (arms at the sides, whatever the bind "
+            "pose), breathe and sway; every gesture layers on it. Rigs without mapped arms and head keep their rest pose");
+    s.push_back({"base.idle_clip", Type::String, "", 0, 0, {},
+                 "a clip of the rig looped as the base instead of the computed pose (\"\" = computed)",
+                 [](const Profile& p) { return json(p.base.idle_clip); },
+                 [](Profile& p, const JsonValue& v) { p.base.idle_clip = v.string(); }});
+    num("base.arm_out_deg", [](Profile& p) -> double& { return p.base.arm_out_deg; }, "deg", 0, 45,
+        "upper arms hang this far from straight down, out to the side (relaxed arms: 5-15)");
+    num("base.arm_forward_deg", [](Profile& p) -> double& { return p.base.arm_forward_deg; }, "deg", -20, 30,
+        "upper arms hang this far forward of straight down");
+    num("base.elbow_bend_deg", [](Profile& p) -> double& { return p.base.elbow_bend_deg; }, "deg", 0, 60,
+        "elbows bent forward by this much");
+    num("base.wrist_bend_deg", [](Profile& p) -> double& { return p.base.wrist_bend_deg; }, "deg", 0, 40,
+        "hands bent forward from the forearm by this much");
+    num("base.finger_curl_deg", [](Profile& p) -> double& { return p.base.finger_curl_deg; }, "deg", 0, 40,
+        "each finger joint below the hands curls by this much (thumbs by half)");
+    num("base.breaths_per_min", [](Profile& p) -> double& { return p.base.breaths_per_min; }, "/min", 0, 40,
+        "breathing rate of the chest and shoulders; 0 = no breathing");
+    num("base.breath_chest_deg", [](Profile& p) -> double& { return p.base.breath_chest_deg; }, "deg", 0, 10,
+        "spine and chest lean back by this much at full inhale");
+    num("base.breath_shoulder_deg", [](Profile& p) -> double& { return p.base.breath_shoulder_deg; }, "deg", 0, 10,
+        "shoulders rise by this much at full inhale");
+    num("base.sway_period_s", [](Profile& p) -> double& { return p.base.sway_period_s; }, "s", 2, 60,
+        "period of the slow sway and weight shift of the upper body");
+    num("base.sway_deg", [](Profile& p) -> double& { return p.base.sway_deg; }, "deg", 0, 10,
+        "amplitude of the sway (side to side; a slower turn at 0.7 of it)");
+
     struct SetInfo {
         const char* name;
         ClipSetParams GestureParams::*member;
@@ -378,6 +418,15 @@ std::vector<KeySpec> make_schema() {
         auto field = [m](Profile& p) -> ClipSetParams& { return p.gestures.*m; };
         boolean(base + "enabled", [field](Profile& p) -> bool& { return field(p).enabled; },
                 std::string("schedule the ") + set.what + " set");
+        s.push_back({base + "library", Type::Choice, "", 0, 0, {"auto", "mix", "only", "off"},
+                     "clips of the built-in gesture library (humanoids): auto = when the set lists no clip of the "
+                     "rig, mix = together with the rig's clips, only = instead of them, off = never",
+                     [field](const Profile& p) { return json(to_string(field(const_cast<Profile&>(p)).library)); },
+                     [field](Profile& p, const JsonValue& v) {
+                         const std::string use = v.choice({"auto", "mix", "only", "off"});
+                         for (LibraryUse u : kLibraryUses)
+                             if (use == to_string(u)) field(p).library = u;
+                     }});
         names(base + "clips", [field](Profile& p) -> std::vector<std::string>& { return field(p).clips; },
               "the rig's clips this set may play; each must exist in the rig");
         names(base + "nodes", [field](Profile& p) -> std::vector<std::string>& { return field(p).nodes; },
@@ -422,6 +471,26 @@ std::vector<KeySpec> make_schema() {
     num("gestures.procedural_head.duration_s",
         [](Profile& p) -> double& { return p.gestures.procedural_head.duration_s; }, "s", 0.2, 3,
         "length of one procedural movement (stroke at 40 %)");
+    auto lib = [&num](const char* key, double LibraryParams::*member, const char* unit, double lo, double hi,
+                      const char* doc) {
+        num(std::string("gestures.library.") + key, [member](Profile& p) -> double& { return p.gestures.library.*member; },
+            unit, lo, hi, doc);
+    };
+    lib("head_nod_deg", &LibraryParams::head_nod_deg, "deg", 0, 30, "library nod: the face turns down by this much at the stroke, then back");
+    lib("head_tilt_deg", &LibraryParams::head_tilt_deg, "deg", 0, 30, "library head tilt to either side");
+    lib("head_turn_deg", &LibraryParams::head_turn_deg, "deg", 0, 45, "library head turn to either side");
+    lib("head_shake_deg", &LibraryParams::head_shake_deg, "deg", 0, 30, "library head shake: the first swing (the next two decay to half and a fifth)");
+    lib("head_duration_s", &LibraryParams::head_duration_s, "s", 0.3, 3, "length of one library head movement (stroke at 40 %)");
+    lib("beat_lift_deg", &LibraryParams::beat_lift_deg, "deg", 0, 90, "library beat, preparation: the elbow flexes by this much, raising the hand into gesture space");
+    lib("beat_raise_deg", &LibraryParams::beat_raise_deg, "deg", 0, 60, "library beat, preparation: the upper arm swings forward by this much");
+    lib("beat_deg", &LibraryParams::beat_deg, "deg", 0, 45, "library beat, stroke: the forearm beats down by this much on the vowel peak");
+    lib("beat_duration_s", &LibraryParams::beat_duration_s, "s", 0.3, 3, "one library beat: preparation 35 %, stroke to 45 %, hold to 60 %, retraction to the base pose");
+    lib("posture_lean_deg", &LibraryParams::posture_lean_deg, "deg", 0, 20, "library posture shift: the spine and chest lean by this much");
+    lib("posture_twist_deg", &LibraryParams::posture_twist_deg, "deg", 0, 30, "library posture shift: the spine and chest turn by this much about the vertical");
+    lib("posture_duration_s", &LibraryParams::posture_duration_s, "s", 1, 20, "one library posture shift, into the new posture and back");
+    lib("weight_knee_deg", &LibraryParams::weight_knee_deg, "deg", 0, 30, "library weight shift: the free leg's knee bends by this much (foot kept flat)");
+    lib("weight_duration_s", &LibraryParams::weight_duration_s, "s", 1, 20, "one library weight shift, onto one leg and back");
+    lib("prominence_amplitude", &LibraryParams::prominence_amplitude, "", 0, 1, "library gestures on a level-2 vowel are this much smaller than on a level-3 one (level 1: twice that)");
     num("gestures.head_repeat", [](Profile& p) -> double& { return p.gestures.head_repeat; }, "", 0, 1,
         "chance that the previous head clip repeats within a locution group (Kendon: the same head movement "
         "recurs within a kinesic unit)");
@@ -721,6 +790,7 @@ void check_profile_against_rig(const Profile& profile, const Rig& rig) {
     if (!profile.gaze.head_node.empty()) need_node(profile.gaze.head_node, "gaze.head_node");
     if (!profile.gestures.procedural_head.node.empty())
         need_node(profile.gestures.procedural_head.node, "gestures.procedural_head.node");
+    if (!profile.base.idle_clip.empty()) need_clip(profile.base.idle_clip, "base.idle_clip");
     if (problems.empty()) return;
     std::string message = "profile does not fit rig " + rig.source.string() + ":";
     for (const std::string& p : problems) message += "\n  " + p;

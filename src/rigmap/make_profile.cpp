@@ -8,6 +8,8 @@
 #include <glm/gtc/quaternion.hpp>
 #include <nlohmann/json.hpp>
 
+#include "motion/pose.hpp"
+#include "promanim/motion.hpp"
 #include "promanim/rig_map.hpp"
 
 namespace promanim {
@@ -240,10 +242,69 @@ std::string make_profile_json(const Rig& rig, const RigMap& map, const std::stri
         set["nodes"] = mask_names[s];
         if (clips[s].empty())
             notes.push_back(std::string("gestures.") + name + ".clips is empty: no clip of the rig fits this set" +
-                            (s == 0 ? " (no head nods: add head clips to the rig, or list them here)" : ""));
+                            (is_humanoid(rig, map) ? " (the built-in gesture library plays)"
+                             : s == 0         ? " (no head nods: add head clips to the rig, or list them here)"
+                                              : ""));
         gestures[name] = set;
     }
     root["gestures"] = gestures;
+
+    // The base layer: a humanoid stands in a relaxed pose computed from the role map (or loops its own
+    // idle clip, when it has one that can be sampled), breathes and sways; gestures layer on it.
+    json base = json::object();
+    const bool humanoid = is_humanoid(rig, map);
+    std::string idle, idle_note;
+    for (const RigClip& clip : rig.clips) {
+        const std::vector<std::string> words = clip_words(clip.name);
+        if (!humanoid || clip.unavailable_reason || clip.duration_s <= 0.0 ||
+            rig.find_clip(clip.name) != static_cast<int>(&clip - rig.clips.data()) ||
+            std::find(words.begin(), words.end(), "idle") == words.end())
+            continue;
+        // Proposed only when it stands relaxed: its upper arms within 20 deg of straight down at its
+        // first frame (an idle with the arms out would bring the T or A of the bind pose back).
+        motion::Pose first(rig);
+        for (const ClipChannel& ch : clip.channels)
+            if (ch.path == TrackPath::Rotation && ch.values.size() >= 4)
+                first.set_local(ch.node, glm::normalize(glm::quat(ch.values[3], ch.values[0], ch.values[1], ch.values[2])));
+        double worst = 0.0;
+        for (auto [upper, lower] : {std::pair{Role::UpperArmL, Role::LowerArmL}, {Role::UpperArmR, Role::LowerArmR}}) {
+            const glm::vec3 arm = glm::normalize(first.world_position(map.node(lower)) - first.world_position(map.node(upper)));
+            worst = std::max(worst, glm::degrees(std::acos(std::clamp(-arm.y, -1.0f, 1.0f))) * 1.0);
+        }
+        if (worst <= 20.0) {
+            idle = clip.name;
+            break;
+        }
+        idle_note = "clip \"" + clip.name + "\" is an idle, but its arms are " + std::to_string(static_cast<int>(std::lround(worst))) +
+                    " deg from hanging down: the computed pose is the base (set base.idle_clip to loop it instead)";
+    }
+    if (!idle_note.empty() && idle.empty()) notes.push_back("base.idle_clip: " + idle_note);
+    base["$enabled"] = humanoid ? "a humanoid: relaxed standing pose, breathing and sway under every gesture"
+                                : "not a humanoid (no head and two arms mapped): the rest pose stays";
+    base["enabled"] = humanoid;
+    if (!idle.empty()) {
+        base["$idle_clip"] = "the rig's idle clip loops as the base (\"\" = the computed pose)";
+        base["idle_clip"] = idle;
+    } else {
+        if (!idle_note.empty()) base["$idle_clip"] = idle_note;
+        base["idle_clip"] = "";
+    }
+    const BaseParams defaults;
+    base["arm_out_deg"] = defaults.arm_out_deg;
+    base["elbow_bend_deg"] = defaults.elbow_bend_deg;
+    base["breaths_per_min"] = defaults.breaths_per_min;
+    base["sway_deg"] = defaults.sway_deg;
+    root["base"] = base;
+    if (humanoid)
+        for (int s = 0; s < 4; ++s) {
+            json& set = root["gestures"][set_name(static_cast<Set>(s))];
+            set["$library"] = clips[s].empty() ? "no clip of the rig fits: the built-in gesture library plays"
+                                               : "the rig's clips play; \"mix\" adds the built-in library's";
+            set["library"] = "auto";
+            // Arm gestures at 45 % of the level 2-3 vowels keep them to about a third of the speech
+            // (beats and the rig's clips alike), so the base pose shows between them.
+            if (s == static_cast<int>(Set::Arms)) set["frequency"] = 0.45;
+        }
 
     json gaze = json::object();
     json eyes = json::array();

@@ -51,29 +51,33 @@ Side side_of_clip(const RigClip& clip, const Rig& rig) {
     return left > 2 * right ? Side::Left : right > 2 * left ? Side::Right : Side::Both;
 }
 
-// The stroke: the profile's value, else the clip's extras.stroke_s, else the key time of peak
-// angular speed summed over its rotation channels (the frame of greatest gesture effort).
+// The stroke: the profile's value, else the clip's extras.stroke_s, else its apex: the time at which
+// its rotation channels are, summed, furthest from where they started (where a nod is lowest, a wave
+// highest). The apex rather than the moment of fastest motion, so what lands on the vowel peak is the
+// extreme of the movement, which is also what a viewer (and the measurement of the output) sees.
 double stroke_of(const RigClip& clip, const ClipSetParams& set) {
     for (const auto& [name, t] : set.strokes)
         if (name == clip.name) return std::min(t, clip.duration_s);
     if (clip.stroke_s) return std::clamp(*clip.stroke_s, 0.0, clip.duration_s);
     constexpr int kSamples = 120;
-    double best_t = clip.duration_s / 2, best_speed = -1.0;
+    double best_t = clip.duration_s / 2, best_angle = -1.0;
     auto sample = [](const ClipChannel& ch, double t) {
         auto it = std::upper_bound(ch.times.begin(), ch.times.end(), static_cast<float>(t));
         const std::size_t k = it == ch.times.begin() ? 0 : static_cast<std::size_t>(it - ch.times.begin() - 1);
         const float* v = &ch.values[k * 4];
         return glm::quat(v[3], v[0], v[1], v[2]);
     };
-    for (int i = 1; i < kSamples; ++i) {
-        const double t0 = clip.duration_s * (i - 1) / kSamples, t1 = clip.duration_s * i / kSamples;
-        double speed = 0.0;
+    for (int i = 0; i <= kSamples; ++i) {
+        const double t = clip.duration_s * i / kSamples;
+        double angle = 0.0;
         for (const ClipChannel& ch : clip.channels)
-            if (ch.path == TrackPath::Rotation && !ch.times.empty())
-                speed += glm::angle(glm::inverse(sample(ch, t0)) * sample(ch, t1));
-        if (speed > best_speed) {
-            best_speed = speed;
-            best_t = 0.5 * (t0 + t1);
+            if (ch.path == TrackPath::Rotation && !ch.times.empty()) {
+                const glm::quat d = glm::inverse(sample(ch, 0.0)) * sample(ch, t);
+                angle += 2.0 * std::acos(std::min(1.0f, std::abs(d.w)));
+            }
+        if (angle > best_angle + 1e-9) {
+            best_angle = angle;
+            best_t = t;
         }
     }
     return best_t;
@@ -123,6 +127,9 @@ struct Placer {
         out.start_s = v.peak_s - stroke / speed;
         out.end_s = out.start_s + clip.duration_s / speed;
         out.weight = set.amplitude * amplitude_factor(v);
+        // The library's gestures are smaller on weaker vowels (a rig's clips play as authored).
+        if (clip.layered)
+            out.weight *= std::max(0.0, 1.0 - params.library.prominence_amplitude * (3 - std::clamp(v.prominence, 0, 3)));
         out.blend_in_s = std::min(set.blend_s, stroke / speed);
         out.blend_out_s = std::min(set.blend_s, after / speed);
         out.vowel = vi;

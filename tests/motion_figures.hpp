@@ -1,0 +1,39 @@
+// Measures a baked animation the way the "done when" states it: from world joint positions of
+// the output (read back with the project's own rig reader and posed by forward kinematics per frame),
+// against the vowel tags and the schedule of the same run. Used by the [rigmap] motion test and by
+// scripts/motion_figures.sh (through the promanim-motion-figures tool).
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+namespace promanim::test {
+
+struct MotionFigures {
+    bool humanoid = false;
+    double speech_s = 0.0;                // first vowel onset to last vowel offset
+    int speech_frames = 0;
+    double arm_down_share = 0.0;          // frames outside arm gestures with both upper arms within 20 deg of down
+    double mean_arm_from_down_deg = 0.0;  // over those frames, both arms
+    double arm_gesture_share = 0.0;       // speech frames inside an arm gesture
+    double longest_bind_hold_s = 0.0;     // during speech, an upper arm within 10 deg of its bind direction
+    int level3_vowels = 0;
+    int head_gestures_on_level3 = 0;      // level-3 vowels with a head gesture placed on them
+    int head_apexes = 0;                  // head gestures measured (from the head's motion)
+    int head_apexes_on_peak = 0;          // apex within 60 ms of a level-3 peak with >= 5 deg of rotation
+    double max_head_apex_deg = 0.0;
+    int arm_beats = 0;
+    int posture_shifts = 0;               // body and legs
+    double arm_beats_per_min = 0.0;
+    double posture_shifts_per_min = 0.0;
+    int torso_penetration_frames = 0;     // a forearm or upper arm inside the torso capsule
+};
+
+// `output` the animated glTF (animation "promanim"), `tags` the --tags-out JSON, `schedule` the
+// --schedule-out JSON.
+MotionFigures measure_motion(const std::filesystem::path& output, const std::filesystem::path& tags,
+                             const std::filesystem::path& schedule, const std::string& animation = "promanim");
+
+std::string format_figures(const std::string& rig_name, const MotionFigures& f);
+
+}  // namespace promanim::test

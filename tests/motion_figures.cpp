@@ -102,6 +102,7 @@ double rotation_deg(const glm::quat& q) {
 
 struct Span {
     double start, end;
+    bool library = false;  // a clip of the built-in gesture library ("promanim:...")
 };
 
 bool inside(const std::vector<Span>& spans, double t) {
@@ -135,7 +136,8 @@ MotionFigures measure_motion(const std::filesystem::path& output, const std::fil
     const auto& vowels = tags.at("vowels");
     for (const auto& c : schedule.at("clips")) {
         const std::string set = c.at("set");
-        const Span s{c.at("start_s").get<double>(), c.at("end_s").get<double>()};
+        const Span s{c.at("start_s").get<double>(), c.at("end_s").get<double>(),
+                     c.at("clip").get<std::string>().rfind("promanim:", 0) == 0};
         if (set == "arms") {
             arm_spans.push_back(s);
             ++f.arm_beats;
@@ -233,7 +235,10 @@ MotionFigures measure_motion(const std::filesystem::path& output, const std::fil
             f.max_head_apex_deg = std::max(f.max_head_apex_deg, best);
             double nearest = 1e300;
             for (double peak : level3_peaks) nearest = std::min(nearest, std::abs(apex / fps - peak));
-            f.head_apexes_on_peak += best >= 5.0 && nearest <= 0.060;
+            const bool on_peak = best >= 5.0 && nearest <= 0.060;
+            f.head_apexes_on_peak += on_peak;
+            f.library_head_apexes += s.library;
+            f.library_head_apexes_on_peak += s.library && on_peak;
         }
     return f;
 }
@@ -252,7 +257,8 @@ std::string format_figures(const std::string& rig_name, const MotionFigures& f) 
       << (f.level3_vowels ? 100.0 * f.head_gestures_on_level3 / f.level3_vowels : 0.0) << " %)\n"
       << "  head apexes (from the motion) within 60 ms of a level-3 peak with >= 5 deg: " << f.head_apexes_on_peak
       << " of " << f.head_apexes << " (" << (f.head_apexes ? 100.0 * f.head_apexes_on_peak / f.head_apexes : 0.0)
-      << " %), largest " << f.max_head_apex_deg << " deg\n"
+      << " %), largest " << f.max_head_apex_deg << " deg; of the library's: " << f.library_head_apexes_on_peak
+      << " of " << f.library_head_apexes << "\n"
       << "  arm beats " << f.arm_beats << " (" << f.arm_beats_per_min << " /min), posture shifts " << f.posture_shifts
       << " (" << f.posture_shifts_per_min << " /min)\n"
       << "  frames with an arm inside the torso capsule: " << f.torso_penetration_frames << "\n";

@@ -21,6 +21,8 @@ struct MotionFigures {
     int head_gestures_on_level3 = 0;      // level-3 vowels with a head gesture placed on them
     int head_apexes = 0;                  // head gestures measured (from the head's motion)
     int head_apexes_on_peak = 0;          // apex within 60 ms of a level-3 peak with >= 5 deg of rotation
+    int library_head_apexes = 0;          // the same for the built-in library's head gestures only
+    int library_head_apexes_on_peak = 0;
     double max_head_apex_deg = 0.0;
     int arm_beats = 0;
     int posture_shifts = 0;               // body and legs

@@ -263,16 +263,16 @@ void bake_base(ChannelSet& channels, const Rig& rig, const BaseLayer& base, doub
     }
 }
 
-// Whether a channel holds its joint at the rest pose for the whole clip: every rotation key within
-// 2 deg of the rest rotation, every translation key within 1 % of the rest offset.
-bool holds_rest(const ClipChannel& ch, const RigNode& node) {
+// Whether a channel holds its joint near the rest pose for the whole clip: every rotation key within
+// max_deg of the rest rotation, every translation key within 1 % of the rest offset.
+bool holds_rest(const ClipChannel& ch, const RigNode& node, double max_deg) {
     const std::size_t n = ch.components;
     if (n == 0) return true;
     for (std::size_t k = 0; (k + 1) * n <= ch.values.size(); ++k) {
         const float* v = &ch.values[k * n];
         if (ch.path == TrackPath::Rotation) {
             const float d = std::abs(glm::dot(glm::normalize(node.rotation), glm::normalize(glm::quat(v[3], v[0], v[1], v[2]))));
-            if (2.0 * std::acos(std::min(1.0f, d)) > glm::radians(2.0)) return false;
+            if (2.0 * std::acos(std::min(1.0f, d)) > glm::radians(max_deg)) return false;
         } else if (glm::distance(glm::vec3(v[0], v[1], v[2]), node.translation) >
                    0.01f * std::max(glm::length(node.translation), 1e-6f)) {
             return false;
@@ -302,9 +302,16 @@ void bake_clip_set(ChannelSet& channels, const Rig& rig, const std::vector<const
         for (const ClipChannel& ch : clip.channels) {
             if (!in_mask.count(ch.node)) continue;  // a head clip never moves the arms
             if (ch.path != TrackPath::Rotation && ch.path != TrackPath::Translation) continue;
-            // On a base, a rig clip's channel that holds still (the resting arm of a one-handed clip,
-            // keyed at its bind pose) leaves the base showing instead of pulling the joint back to bind.
-            if (!clip.layered && !base.empty() && holds_rest(ch, rig.nodes[static_cast<std::size_t>(ch.node)])) continue;
+            // On a base, a rig clip's channel that only holds its joint at the bind pose (the resting arm
+            // of a one-handed clip: within 2 deg, or within 10 deg where the base moved the joint more
+            // than 20 deg, as it does an A- or T-posed upper arm) leaves the base showing instead of
+            // pulling the joint back to the bind pose.
+            if (!clip.layered && !base.empty()) {
+                const RigNode& n = rig.nodes[static_cast<std::size_t>(ch.node)];
+                const glm::quat b = base.pose_of(ch.node);
+                const bool moved_far = 2.0 * std::acos(std::min(1.0f, std::abs(b.w))) > glm::radians(20.0);
+                if (holds_rest(ch, n, 2.0) || (moved_far && holds_rest(ch, n, 10.0))) continue;
+            }
             const RigNode& node = rig.nodes[static_cast<std::size_t>(ch.node)];
             const glm::quat rest_inverse = glm::inverse(node.rotation);
             // A library clip adds its delta on top of the base; a rig's own clip was authored from the

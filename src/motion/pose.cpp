@@ -100,7 +100,7 @@ Torso torso_of(const Pose& pose, const RigMap& map) {
     if (map.node(Role::UpperLegL) >= 0 && map.node(Role::UpperLegR) >= 0) {
         t.hip_left = pose.world_position(map.node(Role::UpperLegL));
         t.hip_right = pose.world_position(map.node(Role::UpperLegR));
-        t.hip_radius = 0.4f * glm::distance(t.hip_left, t.hip_right);
+        t.hip_radius = 0.5f * glm::distance(t.hip_left, t.hip_right);
     }
     return t;
 }
@@ -121,7 +121,7 @@ bool arm_clear_of_torso(const Pose& pose, const RigMap& map, char side, const To
         segment_distance(elbow, fingertips, torso.bottom, torso.top) <= torso.radius)
         return false;
     // The pelvis, wider than the spine's capsule (hips and thighs, a skirt or shorts over them): a
-    // capsule through the hip joints, reaching 0.8 of the half hip width beyond each.
+    // capsule through the hip joints, reaching the half hip width again beyond each.
     if (torso.hip_radius > 0.0f && segment_distance(wrist, fingertips, torso.hip_left, torso.hip_right) <= torso.hip_radius)
         return false;
     return true;

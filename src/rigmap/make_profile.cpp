@@ -301,9 +301,16 @@ std::string make_profile_json(const Rig& rig, const RigMap& map, const std::stri
             set["$library"] = clips[s].empty() ? "no clip of the rig fits: the built-in gesture library plays"
                                                : "the rig's clips play; \"mix\" adds the built-in library's";
             set["library"] = "auto";
-            // Arm gestures at 45 % of the level 2-3 vowels keep them to about a third of the speech
-            // (beats and the rig's clips alike), so the base pose shows between them.
-            if (s == static_cast<int>(Set::Arms)) set["frequency"] = 0.45;
+            // Arm gestures at 45 % of the level 2-3 vowels keep the library's 0.75 s beats to about a
+            // third of the speech; longer clips of the rig get a proportionally lower frequency, so the
+            // base pose shows between gestures either way.
+            if (s == static_cast<int>(Set::Arms)) {
+                double total = 0.0;
+                for (const std::string& c : clips[s]) total += rig.clips[static_cast<std::size_t>(rig.find_clip(c))].duration_s;
+                const double mean = clips[s].empty() ? 0.75 : total / static_cast<double>(clips[s].size());
+                set["$frequency"] = "arm gestures on about a third of the speech: 0.45 x 0.75 s / the mean clip length";
+                set["frequency"] = std::round(100.0 * 0.45 * std::min(1.0, 0.75 / std::max(mean, 0.1))) / 100.0;
+            }
         }
 
     json gaze = json::object();

@@ -11,6 +11,7 @@
 #include <cctype>
 #include <cmath>
 #include <limits>
+#include <set>
 
 #include <glm/gtc/quaternion.hpp>
 
@@ -55,7 +56,11 @@ Side side_of_clip(const RigClip& clip, const Rig& rig) {
 // its rotation channels are, summed, furthest from where they started (where a nod is lowest, a wave
 // highest). The apex rather than the moment of fastest motion, so what lands on the vowel peak is the
 // extreme of the movement, which is also what a viewer (and the measurement of the output) sees.
-double stroke_of(const RigClip& clip, const ClipSetParams& set) {
+double stroke_of(const RigClip& clip, const ClipSetParams& set, const Rig& rig) {
+    // Only the joints the set may move count (a head clip's apex is the head's, not the arms').
+    std::set<int> mask;
+    for (const std::string& n : set.nodes)
+        if (const int i = rig.find_node(n); i >= 0) mask.insert(i);
     for (const auto& [name, t] : set.strokes)
         if (name == clip.name) return std::min(t, clip.duration_s);
     if (clip.stroke_s) return std::clamp(*clip.stroke_s, 0.0, clip.duration_s);
@@ -71,7 +76,7 @@ double stroke_of(const RigClip& clip, const ClipSetParams& set) {
         const double t = clip.duration_s * i / kSamples;
         double angle = 0.0;
         for (const ClipChannel& ch : clip.channels)
-            if (ch.path == TrackPath::Rotation && !ch.times.empty()) {
+            if (ch.path == TrackPath::Rotation && !ch.times.empty() && (mask.empty() || mask.count(ch.node))) {
                 const glm::quat d = glm::inverse(sample(ch, 0.0)) * sample(ch, t);
                 angle += 2.0 * std::acos(std::min(1.0f, std::abs(d.w)));
             }
@@ -105,7 +110,7 @@ struct Placer {
                ClipEvent& out) const {
         const RigClip& clip = rig.clips[static_cast<std::size_t>(clip_index)];
         const Vowel& v = analysis.vowels[static_cast<std::size_t>(vi)];
-        const double stroke = stroke_of(clip, set);
+        const double stroke = stroke_of(clip, set, rig);
         const double earliest = std::max(0.0, free_from);
         double speed = 1.0;
         // The preparation before the stroke must fit after the previous clip (and after t = 0).

@@ -477,7 +477,7 @@ TEST_CASE("base layer: arms hang at the sides from a T-pose, an A-pose and any l
     const Profile defaults;
     const glm::vec3 forward(0, 0, 1);
     std::vector<glm::vec3> left_arm_dirs;
-    for (const Rig* base_rig : {&t_pose, &a_pose}) {
+    for (const Rig* base_rig : {&t_pose, static_cast<const Rig*>(&a_pose)}) {
         for (const Rig& rig : {*base_rig, with_other_local_axes(*base_rig)}) {
             const RigMap map = map_rig(rig, VrmInfo{});
             REQUIRE(is_humanoid(rig, map));

@@ -465,7 +465,7 @@ double degrees_between(glm::vec3 a, glm::vec3 b) {
 
 }  // namespace
 
-TEST_CASE("base layer: arms hang at the sides from a T-pose, an A-pose and any local axes; the library nods forward", "[rigmap]") {
+TEST_CASE("base layer: arms hang at the sides from a T-pose, an A-pose and any local axes, and the library nods forward", "[rigmap]") {
     const Rig t_pose = humanoid({"mixamorig:Hips", "mixamorig:Spine", "mixamorig:Spine2", "mixamorig:Neck", "mixamorig:Head",
                                  "mixamorig:LeftShoulder", "mixamorig:LeftArm", "mixamorig:LeftForeArm", "mixamorig:LeftHand",
                                  "mixamorig:RightShoulder", "mixamorig:RightArm", "mixamorig:RightForeArm",

@@ -268,16 +268,18 @@ GestureParams with_library(const GestureParams& gestures, const GestureLibrary& 
         if (names->empty()) continue;
         const bool has_rig_clips = std::any_of(set->clips.begin(), set->clips.end(),
                                                [&](const std::string& c) { return usable(rig, c); });
+        bool used = true;
         switch (set->library) {
-        case LibraryUse::Off: break;
+        case LibraryUse::Off: used = false; break;
         case LibraryUse::Auto:
-            if (!has_rig_clips) set->clips = *names;
+            used = !has_rig_clips;
+            if (used) set->clips = *names;
             break;
         case LibraryUse::Mix: set->clips.insert(set->clips.end(), names->begin(), names->end()); break;
         case LibraryUse::Only: set->clips = *names; break;
         }
         // A mask that lists nodes must let the library's clips through (the mask from the role map does).
-        if (!set->nodes.empty() && set->library != LibraryUse::Off)
+        if (used && !set->nodes.empty())
             for (const RigClip& clip : library.clips)
                 if (std::find(names->begin(), names->end(), clip.name) != names->end())
                     for (const ClipChannel& ch : clip.channels) {

@@ -21,10 +21,12 @@ add_library(promanim_core STATIC
   analysis/group_vowels.cpp
   analysis/export_tags.cpp
   analysis/formants.cpp
+  analysis/band_levels.cpp
   profile/profile.cpp
   profile/json_reader.cpp
   schedule/schedule.cpp
   schedule/lipsync.cpp
+  schedule/rhubarb.cpp
   schedule/blinks.cpp
   schedule/gestures.cpp
   schedule/face.cpp
@@ -61,7 +63,7 @@ if(NOT CMAKE_BUILD_TYPE STREQUAL "Debug")
   set_source_files_properties(
     analysis/rms_envelope.cpp analysis/dsp.cpp analysis/lane_fft.cpp analysis/vowel_filter.cpp analysis/intensity.cpp
     analysis/track_pitch.cpp analysis/tag_vowels.cpp analysis/voice_quality.cpp analysis/formants.cpp
-    analysis/analyse_speech.cpp
+    analysis/band_levels.cpp analysis/analyse_speech.cpp
     PROPERTIES COMPILE_OPTIONS -O3)
 endif()
 

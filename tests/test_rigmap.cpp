@@ -367,3 +367,33 @@ TEST_CASE("init-profile then the main command works on every shared rig and the 
         }
     }
 }
+
+TEST_CASE("face: consonant shapes from Oculus, Rocketbox and ARKit vocabularies, none for VRM vowels", "[rigmap]") {
+    struct Case {
+        std::vector<std::string> names;
+        std::vector<std::string> pp, ff, ss, nn;
+    };
+    const Case cases[] = {
+        {{"viseme_sil", "viseme_PP", "viseme_FF", "viseme_SS", "viseme_nn", "viseme_aa"}, {"viseme_PP"}, {"viseme_FF"}, {"viseme_SS"}, {"viseme_nn"}},
+        {{"AE_AA", "MPB_Up", "MPB_Down", "FV", "S", "TD_I"}, {"MPB_Up", "MPB_Down"}, {"FV"}, {"S"}, {"TD_I"}},
+        {{"jawOpen", "mouthClose", "mouthPressLeft", "mouthPressRight", "mouthRollLower", "mouthStretchLeft", "mouthStretchRight"},
+         {"mouthPressLeft", "mouthPressRight"}, {"mouthRollLower"}, {"mouthStretchLeft", "mouthStretchRight"}, {}},
+        {{"aa", "ih", "ou", "ee", "oh"}, {}, {}, {}, {}},
+    };
+    for (const Case& c : cases) {
+        INFO(c.names.front());
+        RigBuilder b;
+        b.add("Head", -1, {0, 1.6f, 0});
+        b.face(c.names);
+        const RigMap map = map_rig(b.rig, VrmInfo{});
+        for (const auto& [key, want] : {std::pair{"viseme_PP", &c.pp}, {"viseme_FF", &c.ff}, {"viseme_SS", &c.ss}, {"viseme_nn", &c.nn}}) {
+            INFO(key);
+            const FaceRole& r = face(map, key);
+            REQUIRE(r.channels.size() == want->size());
+            for (std::size_t i = 0; i < want->size(); ++i) CHECK(r.channels[i].target == (*want)[i]);
+        }
+        // ARKit's mouthClose is never the closure (it seals the lips over an open jaw).
+        for (const FaceChannel& ch : face(map, "viseme_PP").channels) CHECK(ch.target != "mouthClose");
+        CHECK(has_note(map, "controllers.viseme_PP: no lip-closing shape") == c.pp.empty());
+    }
+}

@@ -1,8 +1,13 @@
 // Scheduler: lip sync from the amplitude envelope (section 5.4) and spontaneous blinks (section 5.2).
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <set>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
 
 #include "common/random.hpp"
 #include "promanim/analysis.hpp"
@@ -31,7 +36,153 @@ Audio bursts(double on, double off, int count, int rate = 16000) {
 
 SpeechAnalysis analyse(const Audio& a) { return analyse_speech(a, AnalysisParams{}); }
 
+// Source-filter speech at 16 kHz for the consonant tests: a 120 Hz pulse train (voiced) or white
+// noise through second-order resonators, each segment scaled to an RMS level in dB re the vowels.
+constexpr int kSynthRate = 16000;
+
+std::vector<float> resonated(std::vector<float> x, std::initializer_list<std::pair<double, double>> formants) {
+    for (const auto& [f, bw] : formants) {
+        const double r = std::exp(-std::numbers::pi * bw / kSynthRate), th = 2.0 * std::numbers::pi * f / kSynthRate;
+        const double a1 = 2.0 * r * std::cos(th), a2 = -r * r;
+        double y1 = 0.0, y2 = 0.0;
+        for (float& v : x) {
+            const double out = v + a1 * y1 + a2 * y2;
+            y2 = y1;
+            y1 = out;
+            v = static_cast<float>(out);
+        }
+    }
+    return x;
+}
+
+std::vector<float> pulses(double dur) {
+    std::vector<float> x(static_cast<std::size_t>(dur * kSynthRate), 0.0f);
+    for (std::size_t i = 0; i < x.size(); i += kSynthRate / 120) x[i] = 1.0f;
+    return x;
+}
+
+std::vector<float> noise(double dur, std::uint64_t seed) {
+    Random rng(seed, "synth-noise");
+    std::vector<float> x(static_cast<std::size_t>(dur * kSynthRate));
+    for (float& v : x) v = static_cast<float>(rng.uniform(-1.0, 1.0));
+    return x;
+}
+
+void append(Audio& a, std::vector<float> x, double level_db) {
+    double e = 0.0;
+    for (float v : x) e += double(v) * v;
+    const double rms = std::sqrt(e / std::max<std::size_t>(1, x.size()));
+    const double gain = rms > 0.0 ? 0.1 * std::pow(10.0, level_db / 20.0) / rms : 0.0;
+    for (float v : x) a.samples.push_back(static_cast<float>(v * gain));
+}
+
+std::vector<float> vowel(double f1, double f2, double dur) {
+    return resonated(pulses(dur), {{f1, 80.0}, {f2, 100.0}, {2600.0, 150.0}});
+}
+
+// silence, /a/, the consonant, /a/, silence; the consonant spans [0.55, 0.55 + its length) s.
+Audio vcv(const std::vector<float>& consonant, double level_db) {
+    Audio a;
+    a.sample_rate_hz = kSynthRate;
+    append(a, std::vector<float>(static_cast<std::size_t>(0.3 * kSynthRate), 0.0f), 0.0);
+    append(a, vowel(750.0, 1250.0, 0.25), 0.0);
+    append(a, consonant, level_db);
+    append(a, vowel(750.0, 1250.0, 0.25), 0.0);
+    append(a, std::vector<float>(static_cast<std::size_t>(0.3 * kSynthRate), 0.0f), 0.0);
+    return a;
+}
+
+// The longest stretch, in 10 ms frames, of [from, to) where the jaw is below `below`.
+int closed_frames(const Contour& jaw, double from, double to, float below) {
+    int run = 0, best = 0;
+    for (double t = from; t < to; t += 0.01) {
+        run = jaw.sample(t) < below ? run + 1 : 0;
+        best = std::max(best, run);
+    }
+    return best;
+}
+
+float lowest(const Contour& jaw, double from, double to) {
+    float m = 1.0f;
+    for (double t = from; t < to; t += 0.01) m = std::min(m, jaw.sample(t));
+    return m;
+}
+
 }  // namespace
+
+TEST_CASE("lips shut on a voiced stop closure and a bilabial murmur even when the signal is loud", "[schedule]") {
+    // /aba/: a 70 ms voice bar (voicing through a 150 Hz resonance, the first formant gone) ending in a
+    // 15 ms burst; /ama/: 90 ms of nasal murmur (250 Hz resonance, nothing at 2-3 kHz) only 6 dB down.
+    std::vector<float> voice_bar = resonated(pulses(0.07), {{150.0, 60.0}});
+    const std::vector<float> burst = resonated(noise(0.015, 3), {{1200.0, 800.0}});
+    for (std::size_t i = 0; i < burst.size(); ++i) voice_bar.push_back(burst[i] * 0.02f);
+    const std::vector<float> murmur = resonated(pulses(0.09), {{250.0, 100.0}, {250.0, 100.0}});
+    struct Case { const char* name; const std::vector<float>* x; double level_db, length_s; };
+    for (const Case c : {Case{"aba", &voice_bar, -14.0, 0.085}, Case{"ama", &murmur, -6.0, 0.09}}) {
+        INFO(c.name);
+        const Audio a = vcv(*c.x, c.level_db);
+        const SpeechAnalysis s = analyse(a);
+        const LipSync lips = schedule_lipsync(s, LipSyncParams{});
+        // Shut (below 5 % of the range) for at least 20 ms inside the consonant, open in the vowels.
+        CHECK(closed_frames(lips.jaw_open, 0.55, 0.55 + c.length_s, 0.05f) >= 2);
+        CHECK(lips.jaw_open.sample(0.42f) > 0.5f);
+        CHECK(lips.jaw_open.sample(0.55 + c.length_s + 0.13) > 0.5f);
+        // A PP closure ends at the release, within 30 ms of the consonant's end, and starts before it.
+        const auto pp = std::find_if(lips.consonants.begin(), lips.consonants.end(), [&](const MouthEvent& e) {
+            return e.shape == "PP" && e.release_s > 0.55 && e.peak_s < 0.55 + c.length_s;
+        });
+        REQUIRE(pp != lips.consonants.end());
+        CHECK(std::abs(pp->release_s - (0.55 + c.length_s)) < 0.03);
+        CHECK(pp->release_s - pp->peak_s >= LipSyncParams{}.min_closure_ms / 1000.0 - 1e-9);
+        // The paper's amplitude jaw keeps the mouth open through both: what the closure detection adds.
+        LipSyncParams paper;
+        paper.source = LipSyncSource::Amplitude;
+        CHECK(lowest(schedule_jaw(s, paper), 0.55, 0.55 + c.length_s) > 0.15f);
+    }
+}
+
+TEST_CASE("frication and an alveolar murmur bring the teeth together without shutting the lips", "[schedule]") {
+    // /asa/: 100 ms of high-band noise 12 dB down; /ana/: murmur with energy at 2.2 kHz (the /n/
+    // antiresonance sits higher than /m/'s, so its upper band stays).
+    std::vector<float> hiss = noise(0.1, 5);
+    for (int pass = 0; pass < 2; ++pass)  // first differences: a +12 dB/octave tilt to the high band
+        for (std::size_t i = hiss.size() - 1; i > 0; --i) hiss[i] -= hiss[i - 1];
+    const std::vector<float> alveolar = resonated(pulses(0.09), {{250.0, 100.0}, {2200.0, 200.0}});
+    struct Case { const char* name; const std::vector<float>* x; double level_db; const char* shape; };
+    for (const Case c : {Case{"asa", &hiss, -12.0, "SS"}, Case{"ana", &alveolar, -6.0, "nn"}}) {
+        INFO(c.name);
+        const LipSync lips = schedule_lipsync(analyse(vcv(*c.x, c.level_db)), LipSyncParams{});
+        // Never shut inside the consonant: a viewer would see a /p/.
+        CHECK(lowest(lips.jaw_open, 0.57, 0.63) >= 0.15f);
+        CHECK(lowest(lips.jaw_open, 0.57, 0.63) <= LipSyncParams{}.consonant_open + 0.05);
+        for (const MouthEvent& e : lips.consonants) CHECK_FALSE((e.shape == "PP" && e.release_s > 0.56 && e.peak_s < 0.63));
+        CHECK(std::any_of(lips.consonants.begin(), lips.consonants.end(),
+                          [&](const MouthEvent& e) { return e.shape == c.shape && e.peak_s < 0.6 && e.release_s > 0.58; }));
+    }
+}
+
+TEST_CASE("an open vowel opens the jaw wider than a close one at the same loudness", "[schedule]") {
+    Audio a;
+    a.sample_rate_hz = kSynthRate;
+    const std::vector<float> gap(static_cast<std::size_t>(0.3 * kSynthRate), 0.0f);
+    append(a, gap, 0.0);
+    append(a, vowel(750.0, 1250.0, 0.25), 0.0);  // /a/ at 0.3-0.55 s
+    append(a, gap, 0.0);
+    append(a, vowel(300.0, 2300.0, 0.25), 0.0);  // /i/ at 0.85-1.1 s
+    append(a, gap, 0.0);
+    const SpeechAnalysis s = analyse(a);
+    REQUIRE(s.vowels.size() == 2);
+    const Contour jaw = schedule_jaw(s, LipSyncParams{});
+    const float open_a = jaw.sample(s.vowels[0].peak_s), open_i = jaw.sample(s.vowels[1].peak_s);
+    INFO("/a/ " << open_a << " /i/ " << open_i);
+    CHECK(open_a > 0.8f);
+    CHECK(open_i < 0.6f * open_a);
+    CHECK(open_i > 0.2f);
+    LipSyncParams off;
+    off.close_vowel_open = 1.0;  // vowel height off: the amplitude alone, both alike
+    const Contour flat = schedule_jaw(s, off);
+    CHECK(flat.sample(s.vowels[1].peak_s) == Approx(flat.sample(s.vowels[0].peak_s)).margin(0.1));
+}
 
 TEST_CASE("the jaw opens on sound and is exactly closed in silence", "[schedule]") {
     const Audio a = bursts(0.3, 0.5, 4);
@@ -437,4 +588,100 @@ TEST_CASE("rigs without head clips get procedural nods tilts and turns in the ch
     // They schedule like authored clips.
     const auto clips = schedule_gestures(synthetic_speech(2), rig, p.gestures, 3);
     CHECK(std::any_of(clips.begin(), clips.end(), [](const ClipEvent& c) { return c.clip.rfind("promanim:", 0) == 0; }));
+}
+
+TEST_CASE("the Rhubarb export of the example follows Rhubarb's schema and round-trips", "[schedule][rhubarb]") {
+    // Rhubarb Lip Sync's documented JSON: {"metadata": {"soundFile", "duration"}, "mouthCues": [{"start",
+    // "end", "value"}]}, values A-H and X, cues contiguous from 0 to the end; its TSV: "start<TAB>value" per
+    // cue and a last line "end<TAB>X". Written by the CLI beside -o.
+    test::TempDir tmp("rhubarb");
+    const auto tags = tmp / "speech.json";
+    const auto r = test::run_promanim({"analyze", test::example_speech().string(), "-o", tags.string(), "--format", "rhubarb"});
+    REQUIRE(r.exit_code == 0);
+    const auto doc = nlohmann::json::parse(test::read_text(tmp / "speech.rhubarb.json"));
+    REQUIRE(doc.is_object());
+    CHECK(doc.size() == 2);
+    CHECK(doc["metadata"]["soundFile"] == "speech.wav");
+    const double duration = doc["metadata"]["duration"].get<double>();
+    CHECK(duration > 1.0);
+    const auto& cues = doc["mouthCues"];
+    REQUIRE(cues.is_array());
+    REQUIRE(cues.size() > 10);
+    std::vector<std::string> tsv_lines;
+    {
+        std::istringstream in(test::read_text(tmp / "speech.rhubarb.tsv"));
+        for (std::string line; std::getline(in, line);) tsv_lines.push_back(line);
+    }
+    REQUIRE(tsv_lines.size() == cues.size() + 1);
+    double previous_end = 0.0;
+    std::set<std::string> values;
+    for (std::size_t i = 0; i < cues.size(); ++i) {
+        const auto& c = cues[i];
+        INFO("cue " << i);
+        REQUIRE(c.size() == 3);
+        const std::string v = c["value"].get<std::string>();
+        CHECK(std::string("ABCDEFGHX").find(v) != std::string::npos);
+        CHECK(v.size() == 1);
+        CHECK(c["start"].get<double>() == Approx(previous_end).margin(1e-9));
+        CHECK(c["end"].get<double>() > c["start"].get<double>());
+        if (i > 0) CHECK(v != cues[i - 1]["value"].get<std::string>());  // runs are merged
+        previous_end = c["end"].get<double>();
+        values.insert(v);
+        // The TSV line says the same (two decimals, tab).
+        char buf[32];
+        std::snprintf(buf, sizeof buf, "%.2f\t%s", c["start"].get<double>(), v.c_str());
+        CHECK(tsv_lines[i] == buf);
+    }
+    CHECK(previous_end == Approx(duration).margin(0.011));
+    char last[32];
+    std::snprintf(last, sizeof last, "%.2f\tX", previous_end);
+    CHECK(tsv_lines.back() == last);
+    CHECK(cues.front()["value"] == "X");  // the file starts in silence
+    // Speech uses closed, open and in-between shapes, not one.
+    CHECK(values.count("A"));
+    CHECK(values.size() >= 4);
+}
+
+TEST_CASE("Rhubarb cues: a closure is A, silence X, an open vowel D", "[schedule][rhubarb]") {
+    const std::vector<float> murmur = resonated(pulses(0.09), {{250.0, 100.0}, {250.0, 100.0}});
+    const SpeechAnalysis s = analyse(vcv(murmur, -6.0));
+    const std::vector<MouthCue> cues = rhubarb_cues(s, schedule_lipsync(s, LipSyncParams{}));
+    auto at = [&](double t) {
+        for (const MouthCue& c : cues)
+            if (t >= c.start_s && t < c.end_s) return c.value;
+        return '?';
+    };
+    CHECK(at(0.1) == 'X');
+    CHECK(at(0.6) == 'A');
+    CHECK(at(0.43) == 'D');
+    CHECK(at(s.duration_s - 0.1) == 'X');
+    CHECK(cues.front().start_s == 0.0);
+    CHECK(cues.back().end_s == Approx(s.duration_s).margin(0.011));
+}
+
+// Regression pins, not goals: the five figures of ../shared/corpus-dev/lipsync_score.py (the issue 13
+// scorer: mouth openness of the baked bundled character against the truth phones) on the DEV corpus,
+// measured when the acoustic lip sync's defaults were chosen, with a small margin. They catch a change
+// that makes lip sync worse; the issue's targets (closure >= 0.80, open_in_closure <= 0.12, chatter <=
+// 0.10, r >= 0.65, vowel_open >= 0.30) are not all met yet (docs/scheduler.md "Lip sync").
+TEST_CASE("lip sync on the dev corpus: regression pins of lipsync_score.py", "[schedule][corpus]") {
+    PROMANIM_REQUIRE_SHARED();
+    PROMANIM_REQUIRE_TOOL("python3");
+    const auto corpus = *test::shared_dir() / "corpus-dev";
+    const auto scorer = corpus / "lipsync_score.py";
+    if (!std::filesystem::exists(scorer)) PROMANIM_SKIP(test::Absent::shared_data, "corpus-dev/lipsync_score.py", "the scorer is not in ../shared");
+    const auto r = test::run_program({"python3", scorer.string(), "promanim", PROMANIM_EXE, test::bundled_rig().string(),
+                                      test::bundled_profile().string(), corpus.string()});
+    INFO(r.out << r.err);
+    REQUIRE(r.exit_code == 0);
+    const auto line = r.out.substr(r.out.rfind('{'));
+    const auto s = nlohmann::json::parse(line);
+    WARN("lipsync_score.py (dev corpus): " << line);
+    const double regression_pin_closure = 0.73, regression_pin_open_in_closure = 0.15, regression_pin_chatter = 0.15,
+                 regression_pin_r = 0.63, regression_pin_vowel_open = 0.22;
+    CHECK(s["closure"].get<double>() >= regression_pin_closure);                  // measured 0.753 (amplitude only: 0.148)
+    CHECK(s["open_in_closure"].get<double>() <= regression_pin_open_in_closure);  // measured 0.132 (0.595)
+    CHECK(s["chatter"].get<double>() <= regression_pin_chatter);                  // measured 0.128 (0.003)
+    CHECK(s["r"].get<double>() >= regression_pin_r);                              // measured 0.649 (0.516)
+    CHECK(s["vowel_open"].get<double>() >= regression_pin_vowel_open);            // measured 0.244 (0.016)
 }

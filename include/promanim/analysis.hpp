@@ -165,6 +165,16 @@ struct LocutionGroup {
     int tone_unit_count = 0;
 };
 
+// Levels of four bands per envelope hop, dBFS (docs/analysis.md "Band levels"), for the acoustic lip
+// sync: where the energy sits tells a stop closure (a gap in all bands), a nasal murmur or voice bar
+// (low band, mid band gone), a fricative (high band) and /m/ from /n/ (weak upper band) apart.
+struct BandLevels {
+    Contour low_db;    // 60-400 Hz: voicing, nasal murmur
+    Contour mid_db;    // 700-1300 Hz: first formant of open vowels
+    Contour upper_db;  // 2-3 kHz: weak in /m/'s murmur, present in /n/'s
+    Contour high_db;   // above 2.5 kHz (to the analysis rate's Nyquist): frication
+};
+
 // What every later stage may read about the speech.
 struct SpeechAnalysis {
     double duration_s = 0.0;
@@ -172,6 +182,7 @@ struct SpeechAnalysis {
     Contour rms_db;               // broadband RMS level, dBFS, for lip sync (section 5.4)
     Contour intensity_db;         // Gaussian intensity of the vowel band, dBFS
     Contour f0_hz;                // pitch track, 0 where unvoiced
+    BandLevels bands;             // on the rms_db hop, for the consonants of lip sync
     std::vector<Vowel> vowels;    // sorted by onset, non-overlapping
     std::vector<ToneUnit> tone_units;
     std::vector<LocutionGroup> locution_groups;
@@ -180,6 +191,10 @@ struct SpeechAnalysis {
 
 // Broadband RMS envelope in dBFS (floor -120 dB), the "audio float" the paper drives the jaw with.
 Contour rms_envelope_db(const Audio& audio, const EnvelopeParams& params);
+
+// band_levels_db of x (at `rate`, usually the ~8 kHz formant signal) on frames every hop_s seconds from 0
+// to duration_s, the frames of rms_db.
+BandLevels band_levels_db(const std::vector<float>& x, double rate, double hop_s, double duration_s);
 
 // LPC formant measurement at each vowel's peak (issue 4: the viseme follows the vowel's F1/F2).
 struct FormantParams {

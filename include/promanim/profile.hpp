@@ -41,6 +41,10 @@ struct Controllers {
     ControllerList brow_frown;     // section 5.1 future work: frowns on falling pitch
     ControllerList mouth_shape;    // section 5.4: the schwa/U shape laid over the jaw at each vowel
     ControllerList viseme_aa, viseme_E, viseme_I, viseme_O, viseme_U;  // vowel shapes chosen by formants
+    // Consonant shapes of the acoustic lip sync (Oculus viseme names): PP lips pressed shut (stop
+    // closures, bilabial murmur), FF lower lip to the teeth (weak frication), SS teeth together, lips
+    // apart (sibilants), nn tongue up, lips apart (alveolar murmur).
+    ControllerList viseme_PP, viseme_FF, viseme_SS, viseme_nn;
     ControllerList look_up, look_down, look_left, look_right;            // gaze by morphs when no eye joints
 };
 
@@ -138,6 +142,8 @@ struct AnimationParams {
     bool keep_rig_animations = true;    // keep the rig's own clips in the output
 };
 
+enum class LipSyncSource { Acoustic, Amplitude };
+
 struct LipSyncParams {
     bool enabled = true;
     double smoothing_ms = 25.0;   // Gaussian sigma of the zero-phase smoother (the paper's curve filter); [0, 500] ms
@@ -145,6 +151,26 @@ struct LipSyncParams {
     double silence_floor_db = -80.0;  // absolute level (dBFS) below which the jaw is closed whatever the file's level; [-120, -20] dB
     double range_db = 30.0;       // level span above the gate that maps onto 0..1 openness; [1, 90] dB
     double min_open = 0.03;       // openness that counts as closed after mapping (deadband); [0, 0.5]
+    // Consonants and vowel height from the signal alone (docs/scheduler.md "Lip sync"); "amplitude" is
+    // the paper's jaw from the RMS envelope only.
+    LipSyncSource source = LipSyncSource::Acoustic;
+    double local_ms = 150.0;          // half-width of the window whose loudest frame is "the nearby vowel"; [30, 500] ms
+    double stop_gap_db = 22.0;        // broadband level this far below the nearby vowel: a stop closure (lips shut); [5, 60] dB
+    double consonant_db = 10.0;       // first-formant band this far below the nearby vowel's: a consonant; [3, 40] dB
+    double murmur_db = 8.0;           // low-over-mid balance this far above the nearby vowel's: a nasal murmur or voice bar; [0, 40] dB
+    double labial_upper_db = -9.0;    // a murmur whose 2-3 kHz band is at most this over the first-formant band
+                                      // is bilabial (/m/, /b/: lips shut), else alveolar (/n/); [-40, 20] dB
+    double fricative_db = 0.0;        // high band over the first-formant band at or above this: frication; [-30, 40] dB
+    double lingual_burst_db = 6.0;    // a closure released into a burst whose high or 2-3 kHz band is at least this
+                                      // over its first-formant band is /t d k g/: no lip closure; [-40, 40] dB
+    double sibilant_db = 12.0;        // frication at least this far over it is a sibilant (SS), weaker is FF; [-30, 60] dB
+    double consonant_open = 0.25;     // openness of the jaw on frication and alveolar murmur (teeth apart); [0.15, 1]
+    double min_closure_ms = 40.0;     // a closure is held at least this long, ending at its release; [10, 300] ms
+    double close_ms = 30.0;           // the lips start closing this long before a closure (anticipation); [0, 200] ms
+    double release_ms = 15.0;         // and are open again this long after its release; [0, 200] ms
+    double close_vowel_f1_hz = 300.0; // F1 of a close vowel (/i/, /u/), opened close_vowel_open; [150, 600] Hz
+    double open_vowel_f1_hz = 800.0;  // F1 of an open vowel (/a/), opened fully; [close_vowel_f1_hz + 100, 1200] Hz
+    double close_vowel_open = 0.45;   // jaw openness of a close vowel relative to an open one; [0.1, 1]
 };
 
 enum class BlinkInterval { IType, Normal, JType };

@@ -47,13 +47,23 @@ struct BrowEvent {
     bool frown = false;
 };
 
-// Mouth shape overlaid on the jaw at a vowel (section 5.4).
+// Mouth shape overlaid on the jaw at a vowel (section 5.4) or a consonant (acoustic lip sync): eases
+// in from start_s to peak_s, holds to release_s (no hold when release_s <= peak_s), eases out to end_s.
 struct MouthEvent {
     double start_s = 0.0;
     double peak_s = 0.0;
     double end_s = 0.0;
-    std::string shape = "U";  // "U" (the paper's schwa/U default) or a viseme: aa, E, I, O, U
+    std::string shape = "U";  // "U" (the paper's schwa/U default), a vowel viseme (aa, E, I, O, U) or a
+                              // consonant viseme (PP lips shut, FF, SS, nn)
     double weight = 1.0;
+    double release_s = 0.0;
+};
+
+// What the lip sync gives the schedule: the jaw and the consonant shapes, which agree (the jaw is
+// closed wherever a PP closure is).
+struct LipSync {
+    Contour jaw_open;
+    std::vector<MouthEvent> consonants;  // sorted by start
 };
 
 // Gaze (section 5.3): from start_s the eyes move over shift_s to look yaw/pitch degrees away from
@@ -78,7 +88,22 @@ struct Schedule {
 };
 
 // Section 5.4: jaw openness from the RMS envelope, gated against the file's own level, smoothed
-// with a zero-phase Gaussian (the paper's curve filter), fully closed in silence.
+// with a zero-phase Gaussian (the paper's curve filter), fully closed in silence; with the acoustic
+// source also vowel height from F1 and the lips shut on closures (docs/scheduler.md "Lip sync").
+LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& params);
+// One Rhubarb Lip Sync mouth cue: shape A-H or X (src/schedule/rhubarb.cpp lists them) over [start, end).
+struct MouthCue {
+    double start_s = 0.0;
+    double end_s = 0.0;
+    char value = 'X';
+};
+// The lip sync as Rhubarb's cues (contiguous, covering the audio) and in Rhubarb's JSON and TSV formats
+// (docs/analysis.md "Rhubarb export").
+std::vector<MouthCue> rhubarb_cues(const SpeechAnalysis& analysis, const LipSync& lips);
+std::string rhubarb_json(const std::vector<MouthCue>& cues, double duration_s, const std::string& sound_file);
+std::string rhubarb_tsv(const std::vector<MouthCue>& cues, double duration_s);
+
+// schedule_lipsync's jaw alone.
 Contour schedule_jaw(const SpeechAnalysis& analysis, const LipSyncParams& params);
 
 // Section 5.2: spontaneous blinks over [0, duration_s) with the chosen inter-blink interval model.

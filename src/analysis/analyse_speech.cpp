@@ -111,6 +111,7 @@ SpeechAnalysis analyse_speech(const Audio& audio, const AnalysisParams& params) 
     measure_broadband(out.vowels, x1, rate1);
     measure_voice_quality(out.vowels, audio.samples, rate, pitch, params.voice);
     measure_formants(out.vowels, x1, rate1, params.formants);
+    out.bands = band_levels_db(x1, rate1, out.rms_db.step_s, out.duration_s);
     tag_emotion(out.vowels);
     tag_prominence(out.vowels, params.prominence);
     group_vowels(out, params.groups);

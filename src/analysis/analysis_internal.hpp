@@ -13,6 +13,12 @@ namespace promanim {
 inline constexpr double kVowelOpenF1Hz = 620.0;   // F1 at or above: open "aa"
 inline constexpr double kVowelCloseF1Hz = 460.0;  // F1 below: close "I"/"U"
 inline constexpr double kVowelFrontF2Hz = 1500.0; // F2 at or above: front "I"/"E"
+// band_levels_db edges (docs/analysis.md "Band levels"): voicing and nasal murmur, the first formant
+// of open vowels (gone in a murmur), the band that tells /m/ from /n/, frication.
+inline constexpr double kBandLowHz[2] = {60.0, 400.0};
+inline constexpr double kBandMidHz[2] = {700.0, 1300.0};
+inline constexpr double kBandUpperHz[2] = {2000.0, 3000.0};
+inline constexpr double kBandHighHz = 2500.0;
 }  // namespace promanim
 
 namespace promanim::analysis {

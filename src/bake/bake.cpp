@@ -340,6 +340,10 @@ const ControllerList* shape_controllers(const Controllers& c, const std::string&
     if (shape == "E") return &c.viseme_E;
     if (shape == "I") return &c.viseme_I;
     if (shape == "O") return &c.viseme_O;
+    if (shape == "PP") return &c.viseme_PP;
+    if (shape == "FF") return &c.viseme_FF;
+    if (shape == "SS") return &c.viseme_SS;
+    if (shape == "nn") return &c.viseme_nn;
     // The paper's default: the schwa mapped to a simple U shape.
     return driven(c.mouth_shape) ? &c.mouth_shape : &c.viseme_U;
 }
@@ -388,7 +392,7 @@ Tracks bake(const Schedule& schedule, const Rig& rig, const Profile& profile, do
     for (const MouthEvent& m : schedule.mouth) {
         drive(channels, rig, *shape_controllers(c, m.shape), frame_at_or_after(m.start_s, fps),
               frame_at_or_before(m.end_s, fps),
-              [&](std::int32_t f) { return m.weight * bump(time_of(f), m.start_s, m.peak_s, m.peak_s, m.end_s); });
+              [&](std::int32_t f) { return m.weight * bump(time_of(f), m.start_s, m.peak_s, std::max(m.peak_s, m.release_s), m.end_s); });
     }
     return channels.finish(fps);
 }

@@ -1,5 +1,7 @@
-// promanim analyze speech.wav -o tags.json [--format csv,textgrid,audacity] [--profile p.json]
-// Writes the stress-tagging framework (section 2.1) in the formats speech people open.
+// promanim analyze speech.wav -o tags.json [--format csv,textgrid,audacity,rhubarb] [--profile p.json]
+// Writes the stress-tagging framework (section 2.1) in the formats speech people open, and the lip
+// sync as Rhubarb Lip Sync's mouth cues.
+#include <algorithm>
 #include <iostream>
 
 #include "cli/commands.hpp"
@@ -9,6 +11,7 @@
 #include "promanim/gltf_writer.hpp"
 #include "promanim/pipeline.hpp"
 #include "promanim/profile.hpp"
+#include "promanim/schedule.hpp"
 
 namespace promanim::cli {
 
@@ -42,15 +45,29 @@ int analyze(const AnalyzeOptions& o) {
             if (f == info.name && info.format != TagFormat::Json)
                 outputs.emplace_back(json_path.parent_path() / (json_path.stem().string() + info.extension), info.format);
 
+    // Rhubarb's two formats, NAME.rhubarb.json and NAME.rhubarb.tsv beside the tags.
+    const bool rhubarb = std::find(o.formats.begin(), o.formats.end(), "rhubarb") != o.formats.end();
+    const std::filesystem::path rhubarb_json_path = json_path.parent_path() / (json_path.stem().string() + ".rhubarb.json");
+    const std::filesystem::path rhubarb_tsv_path = json_path.parent_path() / (json_path.stem().string() + ".rhubarb.tsv");
+
     std::vector<std::filesystem::path> inputs{audio_path};
     if (!o.profile.empty()) inputs.emplace_back(o.profile);
     for (const auto& out : outputs) check_output_path(out.first, inputs);
+    if (rhubarb) {
+        check_output_path(rhubarb_json_path, inputs);
+        check_output_path(rhubarb_tsv_path, inputs);
+    }
 
     const Profile profile = o.profile.empty() ? Profile{} : load_profile(o.profile);
     const Audio audio = decode_audio(audio_path, profile.decode);
     const SpeechAnalysis analysis = analyse_speech(audio, profile.analysis);
     for (const auto& [path, format] : outputs)
         write_file_atomically(path, export_tags(analysis, format, audio_path.filename().string()));
+    if (rhubarb) {
+        const std::vector<MouthCue> cues = rhubarb_cues(analysis, schedule_lipsync(analysis, profile.lipsync));
+        write_file_atomically(rhubarb_json_path, rhubarb_json(cues, analysis.duration_s, audio_path.filename().string()));
+        write_file_atomically(rhubarb_tsv_path, rhubarb_tsv(cues, analysis.duration_s));
+    }
     if (!o.quiet) {
         for (const std::string& w : audio.warnings) std::cerr << "promanim: warning: " << w << "\n";
         for (const std::string& w : analysis.warnings) std::cerr << "promanim: warning: " << w << "\n";
@@ -60,6 +77,7 @@ int analyze(const AnalyzeOptions& o) {
                   << " at level 3, " << analysis.tone_units.size() << " tone units, " << analysis.locution_groups.size()
                   << " locution groups)\n";
         for (std::size_t i = 1; i < outputs.size(); ++i) std::cout << "wrote " << outputs[i].first.string() << "\n";
+        if (rhubarb) std::cout << "wrote " << rhubarb_json_path.string() << "\nwrote " << rhubarb_tsv_path.string() << "\n";
     }
     return 0;
 }
@@ -72,10 +90,11 @@ Command add_analyze_command(CLI::App& root) {
     app->add_option("audio", o->audio, "speech recording")->required();
     app->add_option("-o,--output", o->output, "tags as JSON (schema in docs/analysis.md)")->required();
     app->add_option("--format", o->formats,
-                    "also write csv, textgrid (Praat) and/or audacity (label track) beside the JSON, e.g. --format csv,textgrid")
+                    "also write csv, textgrid (Praat), audacity (label track) and/or rhubarb (Rhubarb Lip Sync mouth cues: "
+                    "NAME.rhubarb.json and NAME.rhubarb.tsv) beside the JSON, e.g. --format csv,textgrid")
         ->delimiter(',')
-        ->check(CLI::IsMember({"json", "csv", "textgrid", "audacity"}));
-    app->add_option("--profile", o->profile, "profile whose decode.* and analysis.* keys to use (default: defaults)");
+        ->check(CLI::IsMember({"json", "csv", "textgrid", "audacity", "rhubarb"}));
+    app->add_option("--profile", o->profile, "profile whose decode.*, analysis.* and lipsync.* keys to use (default: defaults)");
     app->add_flag("-q,--quiet", o->quiet, "print nothing but errors");
     return {app, [o] { return analyze(*o); }};
 }

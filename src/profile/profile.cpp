@@ -328,6 +328,11 @@ std::vector<KeySpec> make_schema() {
     role("viseme_I", &Controllers::viseme_I, "close front vowel shape ('see')");
     role("viseme_O", &Controllers::viseme_O, "mid back rounded vowel shape ('law')");
     role("viseme_U", &Controllers::viseme_U, "close back rounded vowel shape ('boot')");
+    role("viseme_PP", &Controllers::viseme_PP,
+         "lips pressed shut, laid over the closed jaw at stop closures and bilabial murmurs (/p b m/)");
+    role("viseme_FF", &Controllers::viseme_FF, "lower lip to the upper teeth, at weak frication (/f v/, /th/)");
+    role("viseme_SS", &Controllers::viseme_SS, "teeth together, lips apart, at sibilants (/s z sh/)");
+    role("viseme_nn", &Controllers::viseme_nn, "tongue up, lips apart, at alveolar and velar murmurs (/n ng/)");
     role("look_up", &Controllers::look_up, "eyes look up by morphs, when gaze.eyes lists no eye joints");
     role("look_down", &Controllers::look_down, "eyes look down by morphs");
     role("look_left", &Controllers::look_left, "eyes look to the character's left by morphs");
@@ -345,6 +350,46 @@ std::vector<KeySpec> make_schema() {
         "level span above the gate mapped onto jaw openness 0..1");
     num("lipsync.min_open", [](Profile& p) -> double& { return p.lipsync.min_open; }, "", 0, 0.5,
         "openness below which the jaw snaps closed (deadband against flutter)");
+    s.push_back({"lipsync.source", Type::Choice, "", 0, 0, {"acoustic", "amplitude"},
+                 "what moves the mouth: acoustic = the amplitude plus consonants (lips shut on stop closures and "
+                 "bilabial murmurs, teeth near together on frication) and vowel height from F1, from the signal "
+                 "alone, in any language; amplitude = the paper's jaw from the RMS envelope only (section 5.4)",
+                 [](const Profile& p) { return json(p.lipsync.source == LipSyncSource::Acoustic ? "acoustic" : "amplitude"); },
+                 [](Profile& p, const JsonValue& v) {
+                     p.lipsync.source = v.choice({"acoustic", "amplitude"}) == "acoustic" ? LipSyncSource::Acoustic
+                                                                                          : LipSyncSource::Amplitude;
+                 }});
+    auto lips = [&](const char* key, double LipSyncParams::*member, const char* unit, double lo, double hi, const char* doc) {
+        num(std::string("lipsync.") + key, [member](Profile& p) -> double& { return p.lipsync.*member; }, unit, lo, hi, doc);
+    };
+    lips("local_ms", &LipSyncParams::local_ms, "ms", 30, 500,
+         "half-width of the window whose loudest frame is the nearby vowel the consonant measures below");
+    lips("stop_gap_db", &LipSyncParams::stop_gap_db, "dB", 5, 60,
+         "broadband level this far below the nearby vowel is a stop closure: lips shut (acoustic)");
+    lips("consonant_db", &LipSyncParams::consonant_db, "dB", 3, 40,
+         "the first-formant band (700-1300 Hz) this far below the nearby vowel's is a consonant (acoustic)");
+    lips("murmur_db", &LipSyncParams::murmur_db, "dB", 0, 40,
+         "a consonant whose balance of low band (60-400 Hz) over first-formant band is this far above the nearby vowel's is a nasal murmur or voice bar");
+    lips("labial_upper_db", &LipSyncParams::labial_upper_db, "dB", -40, 20,
+         "a murmur whose 2-3 kHz band is at most this over its first-formant band is bilabial (lips shut), else alveolar");
+    lips("fricative_db", &LipSyncParams::fricative_db, "dB", -30, 40,
+         "a consonant whose high band (above 2.5 kHz) is at least this over its first-formant band is a fricative");
+    lips("lingual_burst_db", &LipSyncParams::lingual_burst_db, "dB", -40, 40,
+         "a closure released into a burst whose high or 2-3 kHz band is at least this over its first-formant band was made "
+         "by the tongue (/t d k g/): the lips stay apart");
+    lips("sibilant_db", &LipSyncParams::sibilant_db, "dB", -30, 60,
+         "frication whose high band is at least this over its first-formant band is a sibilant (viseme_SS), weaker is viseme_FF");
+    lips("consonant_open", &LipSyncParams::consonant_open, "", 0.15, 1,
+         "jaw openness on frication and alveolar murmurs (teeth near together, lips apart)");
+    lips("min_closure_ms", &LipSyncParams::min_closure_ms, "ms", 10, 300,
+         "a lip closure is held at least this long, ending at its release");
+    lips("close_ms", &LipSyncParams::close_ms, "ms", 0, 200, "the lips start closing this long before a closure (anticipation)");
+    lips("release_ms", &LipSyncParams::release_ms, "ms", 0, 200, "and are open again this long after its release");
+    lips("close_vowel_f1_hz", &LipSyncParams::close_vowel_f1_hz, "Hz", 150, 600,
+         "F1 of a close vowel (/i/, /u/): the jaw opens close_vowel_open of the way");
+    lips("open_vowel_f1_hz", &LipSyncParams::open_vowel_f1_hz, "Hz", 250, 1200, "F1 of an open vowel (/a/): the jaw opens fully");
+    lips("close_vowel_open", &LipSyncParams::close_vowel_open, "", 0.1, 1,
+         "jaw openness of a close vowel relative to an open one (vowel height from F1; 1 = off)");
 
     boolean("blinks.enabled", [](Profile& p) -> bool& { return p.blinks.enabled; }, "add spontaneous blinks");
     num("blinks.rate_per_min", [](Profile& p) -> double& { return p.blinks.rate_per_min; }, "blinks/min", 1, 60,
@@ -642,6 +687,8 @@ void check_relations(const Profile& p, const JsonValue& root) {
         fail("gestures.emotion.frequency_max", "must not be below gestures.emotion.frequency_min");
     if (!(a.prominence.level1_k <= a.prominence.level2_k && a.prominence.level2_k <= a.prominence.level3_k))
         fail("analysis.prominence.level3_k", "level1_k <= level2_k <= level3_k must hold");
+    if (p.lipsync.open_vowel_f1_hz < p.lipsync.close_vowel_f1_hz + 100)
+        fail("lipsync.open_vowel_f1_hz", "must be at least 100 Hz above lipsync.close_vowel_f1_hz");
     if (a.vowels.max_duration_ms <= a.vowels.min_duration_ms)
         fail("analysis.vowels.max_duration_ms", "must be longer than analysis.vowels.min_duration_ms");
 }
@@ -688,7 +735,7 @@ void check_profile_against_rig(const Profile& profile, const Rig& rig) {
     const Controllers& cs = profile.controllers;
     for (const ControllerList* list : {&cs.jaw, &cs.blink_left, &cs.blink_right, &cs.brow_raise, &cs.brow_frown,
                                        &cs.mouth_shape, &cs.viseme_aa, &cs.viseme_E, &cs.viseme_I, &cs.viseme_O,
-                                       &cs.viseme_U, &cs.look_up, &cs.look_down, &cs.look_left, &cs.look_right}) {
+                                       &cs.viseme_U, &cs.viseme_PP, &cs.viseme_FF, &cs.viseme_SS, &cs.viseme_nn, &cs.look_up, &cs.look_down, &cs.look_left, &cs.look_right}) {
         for (const Controller& c : *list) {
             if (c.kind == Controller::Kind::Morph && rig.morph_target_users(c.target).empty())
                 problems.push_back(c.json_path + ".morph: the rig has no morph target \"" + c.target + "\"" +

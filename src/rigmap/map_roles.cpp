@@ -529,6 +529,35 @@ void map_face(const Rig& rig, const VrmInfo& vrm, RigMap& map) {
         map.notes.push_back("controllers.viseme_*: no vowel shapes (aa/E/I/O/U, VRM aa ih ou ee oh or a i u e o, viseme_aa...): null");
     }
 
+    // Consonant shapes of the acoustic lip sync. Each rig vocabulary says "lips shut" its own way:
+    // Oculus/RPM viseme_PP; Rocketbox MPB_Up + MPB_Down; ARKit mouthPress (lips pressed together; its
+    // mouthClose is a corrective that seals the lips over an OPEN jaw, and the jaw is closed at a
+    // closure, so it is not used). A rig with none of them (VRM's five vowels, a jaw joint alone) shows a
+    // closure by the jaw alone, which the lip sync shuts.
+    struct Consonant {
+        const char* key;
+        std::initializer_list<const char*> oculus;
+        std::initializer_list<std::initializer_list<const char*>> rocketbox;
+        std::initializer_list<std::initializer_list<const char*>> arkit;
+        double max;
+    };
+    const Consonant consonants[] = {
+        {"viseme_PP", {"visemepp"}, {{"mpbup"}, {"mpbdown"}}, {{"mouthpress_l"}, {"mouthpress_r"}}, 1.0},
+        {"viseme_FF", {"visemeff"}, {{"fv"}}, {{"mouthrolllower"}}, 0.7},
+        {"viseme_SS", {"visemess"}, {{"s", "shch"}}, {{"mouthstretch_l"}, {"mouthstretch_r"}}, 0.5},
+        {"viseme_nn", {"visemenn"}, {{"tdi"}}, {}, 0.6}};
+    for (const Consonant& k : consonants) {
+        FaceRole r;
+        r.key = k.key;
+        const bool ok = from_morphs(s, r, {k.oculus}, k.max, "Oculus/Meta viseme") ||
+                        from_morphs(s, r, k.rocketbox, k.max, "Rocketbox viseme") ||
+                        (k.arkit.size() > 0 && from_morphs(s, r, k.arkit, k.max, "ARKit shapes"));
+        if (!ok && r.key == std::string("viseme_PP"))
+            map.notes.push_back("controllers.viseme_PP: no lip-closing shape (viseme_PP, MPB_Up/MPB_Down, mouthPress): "
+                                "the jaw alone closes the mouth at p, b, m");
+        add(r);
+    }
+
     struct Look {
         const char* key;
         std::initializer_list<std::initializer_list<const char*>> arkit;

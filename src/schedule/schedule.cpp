@@ -1,15 +1,47 @@
 #include "promanim/schedule.hpp"
 
+#include <algorithm>
 #include <map>
 #include "common/problems.hpp"
 
 namespace promanim {
 
+namespace {
+
+// Consonant shapes join the vowel shapes where the rig can show them. A vowel's shape ends where a lip
+// closure begins and starts again at its release, so open lips never fight shut ones.
+void merge_consonants(std::vector<MouthEvent>& mouth, const std::vector<MouthEvent>& consonants, const Controllers& c) {
+    std::vector<const MouthEvent*> closures;
+    for (const MouthEvent& e : consonants)
+        if (e.shape == "PP") closures.push_back(&e);
+    std::vector<MouthEvent> vowels;
+    for (MouthEvent v : mouth) {
+        for (const MouthEvent* k : closures) {
+            if (k->peak_s >= v.peak_s && k->peak_s < v.end_s) v.end_s = std::max(k->peak_s, v.peak_s + 0.01);
+            if (k->release_s <= v.peak_s && k->release_s > v.start_s) v.start_s = std::min(k->release_s, v.peak_s - 0.01);
+        }
+        if (v.start_s < v.peak_s && v.peak_s < v.end_s) vowels.push_back(v);
+    }
+    for (const MouthEvent& e : consonants) {
+        const ControllerList& list = e.shape == "PP" ? c.viseme_PP : e.shape == "FF" ? c.viseme_FF
+                                   : e.shape == "SS" ? c.viseme_SS : c.viseme_nn;
+        if (driven(list)) vowels.push_back(e);
+    }
+    std::stable_sort(vowels.begin(), vowels.end(), [](const MouthEvent& x, const MouthEvent& y) { return x.start_s < y.start_s; });
+    mouth = std::move(vowels);
+}
+
+}  // namespace
+
 Schedule schedule_behaviour(const SpeechAnalysis& analysis, const Rig& rig, const Profile& profile, std::uint64_t seed) {
     const Controllers& c = profile.controllers;
     Schedule schedule;
     schedule.duration_s = analysis.duration_s;
-    if (profile.lipsync.enabled && driven(c.jaw)) schedule.jaw_open = schedule_jaw(analysis, profile.lipsync);
+    LipSync lips;
+    if (profile.lipsync.enabled && driven(c.jaw)) {
+        lips = schedule_lipsync(analysis, profile.lipsync);
+        schedule.jaw_open = std::move(lips.jaw_open);
+    }
     if (profile.blinks.enabled && (driven(c.blink_left) || driven(c.blink_right)))
         schedule.blinks = schedule_blinks(analysis.duration_s, profile.blinks, seed);
     schedule.clips = schedule_gestures(analysis, rig, profile.gestures, seed);
@@ -18,6 +50,7 @@ Schedule schedule_behaviour(const SpeechAnalysis& analysis, const Rig& rig, cons
     const bool have_visemes = driven(c.viseme_aa) && driven(c.viseme_E) && driven(c.viseme_I) && driven(c.viseme_O) &&
                               driven(c.viseme_U);
     if (driven(c.mouth_shape) || have_visemes) schedule.mouth = schedule_mouth(analysis, profile.mouth, have_visemes);
+    merge_consonants(schedule.mouth, lips.consonants, c);
     if (!profile.gaze.eyes.empty() || driven(c.look_up) || driven(c.look_down) || driven(c.look_left) ||
         driven(c.look_right))
         schedule.gaze = schedule_gaze(analysis, rig, profile.gaze, seed);
@@ -60,7 +93,8 @@ std::vector<std::string> validate(const Schedule& schedule) {
     }
     for (std::size_t i = 0; i < schedule.mouth.size(); ++i) {
         const MouthEvent& m = schedule.mouth[i];
-        if (!(m.start_s < m.peak_s && m.peak_s < m.end_s && m.end_s <= end)) report("mouth event ", i, " is malformed");
+        if (!(m.start_s < m.peak_s && m.peak_s < m.end_s && m.end_s <= end && m.release_s < m.end_s))
+            report("mouth event ", i, " is malformed");
     }
     for (std::size_t i = 1; i < schedule.gaze.size(); ++i)
         if (schedule.gaze[i].start_s < schedule.gaze[i - 1].start_s) report("gaze shift ", i, " is out of order");

@@ -39,8 +39,11 @@ std::string schedule_to_json(const Schedule& s) {
     root["brows"] = std::move(brows);
     json mouth = json::array();
     for (const MouthEvent& m : s.mouth)
-        mouth.push_back(json{{"start_s", m.start_s}, {"peak_s", m.peak_s}, {"end_s", m.end_s},
-                             {"shape", m.shape}, {"weight", m.weight}});
+    {
+        json e{{"start_s", m.start_s}, {"peak_s", m.peak_s}, {"end_s", m.end_s}, {"shape", m.shape}, {"weight", m.weight}};
+        if (m.release_s > m.peak_s) e["release_s"] = m.release_s;  // held shapes only
+        mouth.push_back(std::move(e));
+    }
     root["mouth"] = std::move(mouth);
     json gaze = json::array();
     for (const GazeShift& g : s.gaze)
@@ -106,8 +109,9 @@ Schedule schedule_from_json(const std::string& text, const std::string& source_n
         m.start_s = times(o, "start_s");
         m.peak_s = times(o, "peak_s");
         m.end_s = times(o, "end_s");
-        m.shape = o.get("shape").choice({"U", "aa", "E", "I", "O"});
+        m.shape = o.get("shape").choice({"U", "aa", "E", "I", "O", "PP", "FF", "SS", "nn"});
         m.weight = o.get("weight").number(0, 1);
+        m.release_s = o.number("release_s", 0, 0, kMaxTime);
         o.finish();
         s.mouth.push_back(m);
     }

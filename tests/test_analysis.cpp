@@ -626,3 +626,30 @@ TEST_CASE("Praat as an oracle for pitch and intensity", "[analysis]") {
         CHECK(std::abs(s.vowels[k].peak_s - t[k]) < 0.03);           // intensity maximum
     }
 }
+
+TEST_CASE("band levels: each band hears its own frequencies, frame by frame on the rms_db grid", "[analysis]") {
+    // Tones at 200 Hz (low band), 1000 Hz (mid), 2500 Hz (upper and high), each 0.3 s, then 0.3 s of
+    // silence: the band that holds the tone is the loudest by a wide margin, and silence is at the floor.
+    std::vector<float> x;
+    for (double f : {200.0, 1000.0, 2500.0})
+        for (int i = 0; i < static_cast<int>(0.3 * kRate); ++i) x.push_back(static_cast<float>(0.3 * std::sin(2 * std::numbers::pi * f * i / kRate)));
+    x.resize(x.size() + static_cast<std::size_t>(0.3 * kRate), 0.0f);
+    const SpeechAnalysis s = analyse_speech(make_audio(x), AnalysisParams{});
+    const BandLevels& b = s.bands;
+    REQUIRE(b.low_db.values.size() == s.rms_db.values.size());
+    REQUIRE(b.high_db.values.size() == s.rms_db.values.size());
+    auto at = [](const Contour& c, double t) { return c.values[static_cast<std::size_t>(std::llround(t / c.step_s))]; };
+    // Mid-tone frames, away from the filters' ringing at the edges.
+    CHECK(at(b.low_db, 0.15) > at(b.mid_db, 0.15) + 30.0f);
+    CHECK(at(b.low_db, 0.15) > at(b.upper_db, 0.15) + 30.0f);
+    CHECK(at(b.mid_db, 0.45) > at(b.low_db, 0.45) + 20.0f);
+    CHECK(at(b.mid_db, 0.45) > at(b.upper_db, 0.45) + 20.0f);
+    CHECK(at(b.upper_db, 0.75) > at(b.mid_db, 0.75) + 20.0f);
+    CHECK(at(b.high_db, 0.75) > at(b.mid_db, 0.75) + 20.0f);
+    // A band holding a 0.3-amplitude sine gives its power, 10 log10(0.045) = -13.5 dBFS, less the
+    // Butterworth gains: 200 Hz in the low band -0.6 dB; 1 kHz in the narrow mid band -4.4 dB (two
+    // second-order sections at 700 Hz and two at 1300 Hz, each |H| = 1/sqrt(1 + (fc/f or f/fc)^4)).
+    CHECK(at(b.low_db, 0.15) == Approx(-14.1).margin(1.0));
+    CHECK(at(b.mid_db, 0.45) == Approx(-17.9).margin(1.0));
+    for (const Contour* c : {&b.low_db, &b.mid_db, &b.upper_db, &b.high_db}) CHECK(at(*c, 1.1) <= -100.0f);
+}

@@ -697,3 +697,28 @@ TEST_CASE("lip sync on the dev corpus: regression pins of lipsync_score.py", "[s
     CHECK(s["r"].get<double>() >= regression_pin_r);                              // measured 0.649 (0.516)
     CHECK(s["vowel_open"].get<double>() >= regression_pin_vowel_open);            // measured 0.244 (0.016)
 }
+
+TEST_CASE("noise and a hum without speech keep the mouth shut", "[schedule]") {
+    // Two seconds of white noise, then of a 50 + 100 Hz mains hum: no voiced vowel anywhere, so the
+    // acoustic lip sync keeps at least 95 % of frames below 5 % open; the paper's amplitude jaw, gated
+    // against the file's own level, opens on them.
+    for (int kind = 0; kind < 2; ++kind) {
+        INFO((kind ? "hum" : "noise"));
+        Audio a;
+        a.sample_rate_hz = kSynthRate;
+        std::vector<float> x = noise(2.0, 9);
+        if (kind)
+            for (std::size_t i = 0; i < x.size(); ++i)
+                x[i] = static_cast<float>(std::sin(2 * std::numbers::pi * 50.0 * double(i) / kSynthRate) +
+                                          0.5 * std::sin(2 * std::numbers::pi * 100.0 * double(i) / kSynthRate));
+        append(a, x, -10.0);
+        const SpeechAnalysis s = analyse(a);
+        const Contour jaw = schedule_jaw(s, LipSyncParams{});
+        const auto shut = std::count_if(jaw.values.begin(), jaw.values.end(), [](float v) { return v < 0.05f; });
+        CHECK(static_cast<double>(shut) >= 0.95 * static_cast<double>(jaw.values.size()));
+        LipSyncParams paper;
+        paper.source = LipSyncSource::Amplitude;
+        const Contour open = schedule_jaw(s, paper);
+        CHECK(*std::max_element(open.values.begin(), open.values.end()) > 0.5f);
+    }
+}

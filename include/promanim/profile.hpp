@@ -154,6 +154,8 @@ struct LipSyncParams {
     // Consonants and vowel height from the signal alone (docs/scheduler.md "Lip sync"); "amplitude" is
     // the paper's jaw from the RMS envelope only.
     LipSyncSource source = LipSyncSource::Acoustic;
+    double vowel_reach_ms = 300.0;    // sound farther than this from every detected vowel keeps the mouth shut
+                                      // (noise, breath, hum); [50, 2000] ms
     double local_ms = 150.0;          // half-width of the window whose loudest frame is "the nearby vowel"; [30, 500] ms
     double stop_gap_db = 22.0;        // broadband level this far below the nearby vowel: a stop closure (lips shut); [5, 60] dB
     double consonant_db = 10.0;       // first-formant band this far below the nearby vowel's: a consonant; [3, 40] dB

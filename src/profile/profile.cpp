@@ -362,6 +362,8 @@ std::vector<KeySpec> make_schema() {
     auto lips = [&](const char* key, double LipSyncParams::*member, const char* unit, double lo, double hi, const char* doc) {
         num(std::string("lipsync.") + key, [member](Profile& p) -> double& { return p.lipsync.*member; }, unit, lo, hi, doc);
     };
+    lips("vowel_reach_ms", &LipSyncParams::vowel_reach_ms, "ms", 50, 2000,
+         "sound farther than this from every detected (voiced) vowel keeps the mouth shut: noise, breath, a hum (acoustic)");
     lips("local_ms", &LipSyncParams::local_ms, "ms", 30, 500,
          "half-width of the window whose loudest frame is the nearby vowel the consonant measures below");
     lips("stop_gap_db", &LipSyncParams::stop_gap_db, "dB", 5, 60,

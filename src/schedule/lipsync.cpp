@@ -157,6 +157,18 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
         return out;
     }
 
+    // Speech has vowels (voiced, found by the analysis): sound farther than vowel_reach_ms from every
+    // vowel is noise, breath or a hum, and keeps the mouth shut. A noise-only file has no vowels at all.
+    {
+        const double reach = params.vowel_reach_ms / 1000.0;
+        std::size_t v = 0;
+        const std::vector<Vowel>& vowels = analysis.vowels;
+        for (std::size_t i = 0; i < n; ++i) {
+            const double t = jaw.time_at(i);
+            while (v < vowels.size() && vowels[v].offset_s + reach < t) ++v;
+            if (v == vowels.size() || vowels[v].onset_s - reach > t) open[i] = 0.0f;
+        }
+    }
     const std::vector<float> height = vowel_height(analysis, params, jaw, n);
     const auto radius = static_cast<std::size_t>(std::llround(params.local_ms / 1000.0 / jaw.step_s));
     const std::vector<float> level_near = running_max(level, radius);

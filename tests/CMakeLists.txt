@@ -52,7 +52,7 @@ if(PROMANIM_NODE)
   add_test(NAME report_in_chromium
     COMMAND ${PROMANIM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/test_report.mjs $<TARGET_FILE:promanim> ${PROJECT_SOURCE_DIR})
 else()
-  add_test(NAME report_in_chromium COMMAND sh -c "echo 'SKIP: node is missing'; exit 77")
+  add_test(NAME report_in_chromium COMMAND sh -c "echo 'SKIPPED (tool: node): node is missing'; exit 77")
 endif()
 set_tests_properties(report_in_chromium PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS "batch;browser")
 

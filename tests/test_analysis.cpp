@@ -313,7 +313,8 @@ TEST_CASE("grouping: pauses split tone units and locution groups", "[analysis]")
 }
 
 // The dev corpus: writes candidate JSONs (to $PROMANIM_CORPUS_OUT when set, for scripts/score_corpus.sh)
-// and asserts the floors measured when the defaults were chosen (docs/analysis.md).
+// and checks regression pins: the dev corpus's own figures less a margin (docs/analysis.md, "Measured
+// scores"), not the product's accuracy, which is lower on held-out speech.
 TEST_CASE("dev corpus scores (score.py) and F0 against Praat", "[analysis][corpus]") {
     PROMANIM_REQUIRE_SHARED();
     PROMANIM_REQUIRE_TOOL("python3");
@@ -364,17 +365,34 @@ TEST_CASE("dev corpus scores (score.py) and F0 against Praat", "[analysis][corpu
     const auto tot = nlohmann::json::parse(test::read_text(score_json))["total"];
     WARN(r.out);
     if (paper) return;
-    // Floors: measured value minus a small margin (docs/analysis.md).
-    CHECK(tot["f1"].get<double>() >= 0.96);
-    CHECK(tot["onset_mae_ms"].get<double>() <= 16.8);
-    CHECK(tot["f0_median_cents"].get<double>() <= 10.0);  // the issue's goal (measured 9.4)
-    CHECK(tot["f0_gross_rate"].get<double>() <= 0.01);
-    CHECK(tot["p3_accented"].get<double>() >= 0.70);  // measured 0.73 (goal 0.72)
-    CHECK(tot["r3_accented"].get<double>() >= 0.45);  // the goal (measured 0.51): level 3 not made rare
-    CHECK(tot["prom_spearman"].get<double>() >= 0.60);  // measured 0.625 (goal 0.62)
+    // Regression pins, not accuracy claims: each is the dev corpus's own figure (the corpus the
+    // defaults were tuned on) less a small margin, so a change that loses accuracy here fails. On
+    // speech the defaults were not tuned on the figures are lower: the held-out column is the larger
+    // held-out corpus scored the same way (issue 15's table); docs/analysis.md has both.
+    struct Pin {
+        const char* metric;
+        double pin;
+        bool at_least;
+        double dev, held_out;
+    };
+    const Pin pins[] = {
+        {"f1", 0.96, true, 0.97, 0.948},
+        {"onset_mae_ms", 16.8, false, 16.1, 18.0},
+        {"f0_median_cents", 10.0, false, 9.4, 9.0},
+        {"f0_gross_rate", 0.01, false, 0.0, 0.005},
+        {"p3_accented", 0.70, true, 0.73, 0.658},
+        {"r3_accented", 0.45, true, 0.51, 0.476},
+        {"prom_spearman", 0.60, true, 0.625, 0.643},
+    };
+    for (const Pin& p : pins) {
+        const double value = tot[p.metric].get<double>();
+        INFO("regression pin " << p.metric << ": " << value << (p.at_least ? " >= " : " <= ") << p.pin << " (dev "
+                               << p.dev << ", held-out " << p.held_out << ")");
+        CHECK((p.at_least ? value >= p.pin : value <= p.pin));
+    }
     const auto by = nlohmann::json::parse(test::read_text(score_json))["by_source"];
-    CHECK(by["human"]["f1"].get<double>() >= 0.92);
-    CHECK(by["degraded"]["f1"].get<double>() >= 0.97);
+    CHECK(by["human"]["f1"].get<double>() >= 0.92);     // regression pin: dev 0.93, held-out 0.858
+    CHECK(by["degraded"]["f1"].get<double>() >= 0.97);  // regression pin: dev 0.99, held-out 0.853
 }
 
 namespace {

@@ -23,11 +23,11 @@ let playwright;
 try {
   playwright = require('playwright-core');
 } catch {
-  console.log('SKIP: node_modules/playwright-core is missing (run scripts/setup.sh)');
+  console.log('SKIPPED (tool: npm packages): node_modules/playwright-core is missing (run scripts/setup.sh)');
   process.exit(77);
 }
 if (!fs.existsSync(chromium)) {
-  console.log('SKIP: ' + chromium + ' is missing (apt-get install chromium)');
+  console.log('SKIPPED (tool: chromium): ' + chromium + ' is missing (apt-get install chromium)');
   process.exit(77);
 }
 

@@ -240,6 +240,34 @@ TEST_CASE("every key of the reference profile is read into its own field and wri
     CHECK(scalar_keys > 100);
 }
 
+TEST_CASE("structured keys (controllers, clip lists, strokes, exclusions, gaze points) round-trip", "[profile]") {
+    // The scalar test above skips the structured keys; the shipped profile sets them. Written back
+    // and read again it must give the same profile, and each structured key it sets must come back
+    // different from the default (read into its own field, not dropped).
+    const std::string text = test::read_text(test::bundled_profile());
+    const json given = json::parse(text);
+    const Profile p = parse_profile(text, "pim.json");
+    const json once = json::parse(profile_to_json(p));
+    CHECK(json::parse(profile_to_json(parse_profile(once.dump(), "once.json"))) == once);
+    const json defaults = json::parse(profile_to_json(Profile{}));
+    int structured = 0;
+    for (const ProfileKey& key : profile_keys()) {
+        if (key.type == "number" || key.type == "integer" || key.type == "bool" || key.type == "string" || key.type == "choice")
+            continue;
+        const json::json_pointer ptr("/" + [&] {
+            std::string path = key.path;
+            for (char& c : path)
+                if (c == '.') c = '/';
+            return path;
+        }());
+        if (!given.contains(ptr)) continue;
+        INFO("key " << key.path);
+        ++structured;
+        CHECK(once.at(ptr) != defaults.at(ptr));
+    }
+    CHECK(structured >= 8);
+}
+
 TEST_CASE("shipped profiles load and fit the bundled rig", "[profile]") {
     const Profile p = load_profile(test::bundled_profile());
     CHECK_NOTHROW(check_profile_against_rig(p, read_rig(test::bundled_rig(), RigLimits{}).rig()));

@@ -9,6 +9,8 @@
 #include <charconv>
 #include <cmath>
 
+#include <nlohmann/json.hpp>
+
 #include "promanim/schedule.hpp"
 
 namespace promanim {
@@ -21,18 +23,8 @@ std::string seconds(double x) {
     return std::string(buf, r.ptr);
 }
 
-std::string quoted(const std::string& s) {
-    std::string o = "\"";
-    for (char c : s) {
-        if (c == '"' || c == '\\') o += '\\', o += c;
-        else if (static_cast<unsigned char>(c) < 0x20) {
-            char b[8];
-            std::snprintf(b, sizeof b, "\\u%04x", c);
-            o += b;
-        } else o += c;
-    }
-    return o + "\"";
-}
+// A JSON string literal, escaped the way the rest of the JSON promanim writes is (nlohmann).
+std::string quoted(const std::string& s) { return nlohmann::json(s).dump(); }
 
 char vowel_shape(const std::string& viseme, double open) {
     if (viseme == "aa") return 'D';

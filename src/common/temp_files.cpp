@@ -109,15 +109,16 @@ std::string boot_id() {
     return hex.size() == 8 ? hex : "00000000";
 }
 
-const std::string& owner_tag() {
-    static const std::string tag = sanitised_host() + "-" + boot_id();
-    return tag;
-}
-
 struct Owner {
     std::string host, boot;
     long pid = -1;
 };
+
+// This process as an owner: host and boot read once, the pid each time (a forked child is another owner).
+Owner this_process() {
+    static const std::string host = sanitised_host(), boot = boot_id();
+    return {host, boot, static_cast<long>(::getpid())};
+}
 
 // Parses ".NAME.promanim-HOST-BOOT-PID-XXXXXX" (or an earlier version's ".NAME.promanim-XXXXXX").
 // Returns false for names that are not promanim temporary files at all.
@@ -154,12 +155,13 @@ bool parse_temp_name(const std::string& name, std::optional<Owner>& owner) {
 }
 
 bool owner_is_gone(const std::optional<Owner>& owner, const struct stat& st) {
-    if (owner && owner->host + "-" + owner->boot == owner_tag()) {
+    const Owner self = this_process();
+    if (owner && owner->host == self.host && owner->boot == self.boot) {
         // This host, this boot: the pid says it. A pid in use again (or ours) is not proof: wait.
-        if (owner->pid == static_cast<long>(::getpid())) return false;
+        if (owner->pid == self.pid) return false;
         return ::kill(static_cast<pid_t>(owner->pid), 0) != 0 && errno == ESRCH;
     }
-    if (owner && owner->host == owner_tag().substr(0, owner_tag().rfind('-'))) return true;  // earlier boot
+    if (owner && owner->host == self.host) return true;  // an earlier boot of this host ended its writer
     // Another host, or no owner recorded: the lock is free (checked by the caller) and it is old.
     return std::difftime(std::time(nullptr), st.st_mtime) > kForeignStaleSeconds;
 }
@@ -167,7 +169,8 @@ bool owner_is_gone(const std::optional<Owner>& owner, const struct stat& st) {
 }  // namespace
 
 std::string temp_file_prefix(const std::filesystem::path& output) {
-    return "." + output.filename().string() + ".promanim-" + owner_tag() + "-" + std::to_string(::getpid()) + "-";
+    const Owner self = this_process();
+    return "." + output.filename().string() + ".promanim-" + self.host + "-" + self.boot + "-" + std::to_string(self.pid) + "-";
 }
 
 bool lock_temp_file(int fd) noexcept {
@@ -181,15 +184,14 @@ std::vector<std::string> remove_stale_temp_files(const std::filesystem::path& fo
     std::vector<std::string> removed;
     std::error_code ec;
     const std::filesystem::path dir = folder.empty() ? std::filesystem::path(".") : folder;
-    std::vector<std::string> candidates;
+    // Names first, then the checks: unlinking while iterating a directory may skip or repeat entries.
+    std::vector<std::pair<std::string, std::optional<Owner>>> candidates;
     for (std::filesystem::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
         std::optional<Owner> owner;
-        const std::string name = it->path().filename().string();
-        if (parse_temp_name(name, owner)) candidates.push_back(name);
+        std::string name = it->path().filename().string();
+        if (parse_temp_name(name, owner)) candidates.emplace_back(std::move(name), std::move(owner));
     }
-    for (const std::string& name : candidates) {
-        std::optional<Owner> owner;
-        parse_temp_name(name, owner);
+    for (const auto& [name, owner] : candidates) {
         const std::filesystem::path path = dir / name;
         const int fd = ::open(path.c_str(), O_RDWR | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
         if (fd < 0) continue;

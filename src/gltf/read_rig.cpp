@@ -128,10 +128,10 @@ Bytes read_beneath(const std::filesystem::path& folder, const std::filesystem::p
         fd = ::openat(dir_fd.fd, relative.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY);
         if (fd >= 0) {
             const FileDescriptor opened(fd);
-            std::error_code ec;
-            const auto real = std::filesystem::read_symlink("/proc/self/fd/" + std::to_string(fd), ec);
-            const auto root = std::filesystem::canonical(dir, ec);
-            if (ec || !lies_beneath(real, root)) escapes();
+            std::error_code link_error, root_error;
+            const auto real = std::filesystem::read_symlink("/proc/self/fd/" + std::to_string(fd), link_error);
+            const auto root = std::filesystem::canonical(dir, root_error);
+            if (link_error || root_error || !lies_beneath(real, root)) escapes();
             return read_open_file(fd, full, max_bytes, rig, what);
         }
     }

@@ -402,19 +402,7 @@ std::vector<float> formant_vowel(double f1, double f2, double f0, double dur) {
     const auto n = static_cast<std::size_t>(dur * kRate);
     std::vector<float> src(n, 0.0f), y(n, 0.0f);
     for (double t = 0.0; t < dur; t += 1.0 / f0) src[std::min(n - 1, static_cast<std::size_t>(t * kRate))] = 1.0f;
-    auto resonate = [](std::vector<float>& x, double f, double bw) {
-        const double r = std::exp(-std::numbers::pi * bw / kRate), th = 2.0 * std::numbers::pi * f / kRate;
-        const double a1 = 2.0 * r * std::cos(th), a2 = -r * r;
-        double y1 = 0.0, y2 = 0.0;
-        for (auto& v : x) {
-            const double out = v + a1 * y1 + a2 * y2;
-            y2 = y1;
-            y1 = out;
-            v = static_cast<float>(out);
-        }
-    };
-    resonate(src, f1, 80.0);
-    resonate(src, f2, 100.0);
+    src = test::resonated(std::move(src), {{f1, 80.0}, {f2, 100.0}}, kRate);
     double peak = 0.0;
     for (float v : src) peak = std::max(peak, static_cast<double>(std::abs(v)));
     for (std::size_t i = 0; i < n; ++i) {

@@ -654,7 +654,7 @@ namespace {
 Rig with_other_local_axes(Rig rig) {
     std::vector<glm::quat> extra(rig.nodes.size());
     for (std::size_t i = 0; i < rig.nodes.size(); ++i)
-        extra[i] = glm::angleAxis(0.7f + 0.37f * static_cast<float>(i), glm::normalize(glm::vec3(0.3f + i % 3, 1.0f, -0.5f)));
+        extra[i] = glm::angleAxis(0.7f + 0.37f * static_cast<float>(i), glm::normalize(glm::vec3(0.3f + static_cast<float>(i % 3), 1.0f, -0.5f)));
     for (std::size_t i = 0; i < rig.nodes.size(); ++i) {
         RigNode& n = rig.nodes[i];
         const glm::quat parent = n.parent >= 0 ? extra[static_cast<std::size_t>(n.parent)] : glm::quat(1, 0, 0, 0);

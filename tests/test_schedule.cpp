@@ -41,18 +41,7 @@ SpeechAnalysis analyse(const Audio& a) { return analyse_speech(a, AnalysisParams
 constexpr int kSynthRate = 16000;
 
 std::vector<float> resonated(std::vector<float> x, std::initializer_list<std::pair<double, double>> formants) {
-    for (const auto& [f, bw] : formants) {
-        const double r = std::exp(-std::numbers::pi * bw / kSynthRate), th = 2.0 * std::numbers::pi * f / kSynthRate;
-        const double a1 = 2.0 * r * std::cos(th), a2 = -r * r;
-        double y1 = 0.0, y2 = 0.0;
-        for (float& v : x) {
-            const double out = v + a1 * y1 + a2 * y2;
-            y2 = y1;
-            y1 = out;
-            v = static_cast<float>(out);
-        }
-    }
-    return x;
+    return test::resonated(std::move(x), formants, kSynthRate);
 }
 
 std::vector<float> pulses(double dur) {

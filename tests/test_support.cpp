@@ -6,6 +6,8 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
+#include <numbers>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -179,6 +181,21 @@ std::string read_text(const std::filesystem::path& path) {
     std::ostringstream s;
     s << in.rdbuf();
     return s.str();
+}
+
+std::vector<float> resonated(std::vector<float> x, std::initializer_list<std::pair<double, double>> formants, int rate) {
+    for (const auto& [f, bw] : formants) {
+        const double r = std::exp(-std::numbers::pi * bw / rate), th = 2.0 * std::numbers::pi * f / rate;
+        const double a1 = 2.0 * r * std::cos(th), a2 = -r * r;
+        double y1 = 0.0, y2 = 0.0;
+        for (float& v : x) {
+            const double out = v + a1 * y1 + a2 * y2;
+            y2 = y1;
+            y1 = out;
+            v = static_cast<float>(out);
+        }
+    }
+    return x;
 }
 
 void write_wav_pcm16(const std::filesystem::path& path, const std::vector<float>& samples, int rate, int channels) {

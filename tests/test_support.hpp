@@ -2,6 +2,7 @@
 #pragma once
 
 #include <filesystem>
+#include <initializer_list>
 #include <optional>
 #include <string>
 #include <vector>
@@ -104,6 +105,10 @@ nlohmann::ordered_json minimal_gltf(const std::string& buffer_uri, std::size_t b
 
 void write_text(const std::filesystem::path& path, const std::string& text);
 std::string read_text(const std::filesystem::path& path);
+
+// Passes x through second-order resonators, one per (centre Hz, bandwidth Hz) pair in turn: the
+// source-filter model of vowels, nasals and bursts the analysis and lip sync tests synthesise.
+std::vector<float> resonated(std::vector<float> x, std::initializer_list<std::pair<double, double>> formants, int rate);
 
 // A mono sine/silence test signal as a 16-bit WAV written directly (no sox needed).
 void write_wav_pcm16(const std::filesystem::path& path, const std::vector<float>& samples, int rate, int channels = 1);

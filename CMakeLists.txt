@@ -29,7 +29,11 @@ set(PROMANIM_WARNINGS -Wall -Wextra -Wshadow -Wpedantic -Wconversion -Wno-sign-c
     -Wnon-virtual-dtor -Woverloaded-virtual)
 
 if(PROMANIM_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # -O1 -g1 after the build type's -O2 -g: the optimisation AddressSanitizer recommends, and line tables
+  # are all its stack traces need. The sanitizer build compiles in far less time this way, which keeps
+  # the README's test command (both builds, on a fresh CI machine) short.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+                      $<$<NOT:$<CONFIG:Debug>>:-O1> -g1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -73,6 +73,9 @@ if(NOT CMAKE_BUILD_TYPE STREQUAL "Debug")
     analysis/track_pitch.cpp analysis/tag_vowels.cpp analysis/voice_quality.cpp analysis/formants.cpp
     analysis/band_levels.cpp analysis/analyse_speech.cpp
     PROPERTIES COMPILE_OPTIONS -O3)
+  # The command line is parsed once per run, and CLI11's templates made main.cpp the slowest file of
+  # the build at -O2 (about a minute): -O1 compiles it in two thirds of that.
+  set_source_files_properties(cli/main.cpp PROPERTIES COMPILE_OPTIONS -O1)
 endif()
 
 # Large blocks on transparent huge pages (common/huge_page_new.cpp says why): linked into the

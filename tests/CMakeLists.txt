@@ -20,7 +20,11 @@ add_executable(promanim_tests
   motion_figures.cpp
 )
 target_include_directories(promanim_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_options(promanim_tests PRIVATE ${PROMANIM_WARNINGS})
+# The test code itself is not where the suite spends its time (promanim_core and the promanim it
+# spawns keep the project's flags): -O1 with line tables builds it in about 60 % of the CPU time of
+# -O2 -g, and Catch2's expression templates are most of what it compiles.
+set(PROMANIM_TEST_CODE_FLAGS "$<$<NOT:$<CONFIG:Debug>>:-O1;-g1>")
+target_compile_options(promanim_tests PRIVATE ${PROMANIM_WARNINGS} ${PROMANIM_TEST_CODE_FLAGS})
 target_compile_definitions(promanim_tests PRIVATE
   PROMANIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PROMANIM_EXE="$<TARGET_FILE:promanim>"
@@ -35,7 +39,7 @@ add_dependencies(promanim_tests promanim promanim-make-rig)
 # test asserts on).
 add_executable(promanim-motion-figures motion_figures_main.cpp motion_figures.cpp)
 target_include_directories(promanim-motion-figures PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_options(promanim-motion-figures PRIVATE ${PROMANIM_WARNINGS})
+target_compile_options(promanim-motion-figures PRIVATE ${PROMANIM_WARNINGS} ${PROMANIM_TEST_CODE_FLAGS})
 target_link_libraries(promanim-motion-figures PRIVATE promanim_core nlohmann_json::nlohmann_json)
 
 # --warn NoTests: a ctest entry whose filter matches no test case fails instead of passing silently

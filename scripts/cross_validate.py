@@ -16,17 +16,20 @@ speech is in a training fold and a held-out fold at once. Groups are dealt round
 utterances, the only ones with accent truth, are split across the folds for prominence.
 Leave-one-source-out (festival / espeak / human) is run for the vowel-detection keys.
 
-For each fold the declared GRID is re-fitted on the training folds: coordinate-wise, each key at each
-of its values with every other key at the default (one analysis of the whole data per grid point,
-cached), the best value per key by its group's objective on the training files; the fold's chosen
-values together are then run once and scored on the held-out fold. Held-out figures pool every
-held-out fold's files (micro-averages, like score.py's TOTAL). Objectives:
+For each fold the declared GRID is re-fitted on the training folds, greedily and one change per
+objective: every single change of a default (each key at each of its values, the rest at the
+defaults; one analysis of all the data per grid point, cached and shared by the folds) is scored on
+the training files, and the best change per objective is taken when it beats the defaults by more
+than 0.002 (otherwise the defaults stay: fewer, explainable changes). The fold's choice is then run and
+scored on its held-out files. Held-out figures pool every held-out fold's files (micro-averages, like
+score.py's TOTAL). Objectives:
   vowel keys:      mean(F1 all, F1 human, F1 degraded) - 0.004 * onset MAE (ms)
   prominence keys: min(P3acc / 0.72, rho / 0.62), minus 1 when accents at 3 < 0.45
 Values go to promanim through a temporary profile of analysis.* keys (the analysis bench, one process
-for all files; the same loader as `promanim --profile`). Run time: about 2 + 0.3 x (grid points) min
-on the shared 2-core machine (the full grid below: 25 points, ~10 min). `--grid none` scores the
-defaults only (held-out = dev-all then, nothing is fitted).
+for all files; the same loader as `promanim --profile`). Run time on the shared 2-core machine
+(198 files, 20 distinct analyses for the grid below): ~9 min, ~25 s per analysis of all files; with
+--cache and nothing changed, only the scoring (~1 min). `--grid none` scores the defaults only
+(held-out = dev+gen then, nothing is fitted).
 """
 import argparse
 import collections
@@ -271,7 +274,7 @@ def figures(runner, res, names):
 def fmt(x, label):
     if x is None:
         return "-"
-    if "ms" in label or "cents" in label:
+    if "(ms)" in label or "(cents)" in label:
         return "%.1f" % x
     return "%.3f" % x
 
@@ -345,18 +348,22 @@ def main():
         for src in ("espeak", "festival", "human", "degraded"):
             s = runner.summary(held_res, names, src)
             by_src[src] = s
-        print("held-out per source: " + "; ".join("%s F1 %s onset %s ms" % (k, fmt(v["f1"], ""), fmt(v["onset_mae_ms"], "ms"))
+        print("held-out per source: " + "; ".join("%s F1 %s onset %s ms" % (k, fmt(v["f1"], ""), fmt(v["onset_mae_ms"], "(ms)"))
                                                   for k, v in by_src.items() if v))
         langs = [n for n in names if n.startswith("lang_")]
-        if langs:
-            print("espeak-ng, six other languages (defaults, %d files): F1 %.3f" % (
-                len(langs), runner.summary(default_res, langs)["f1"]))
+        if langs:  # language independence (issue 15): espeak-ng speech in six other languages
+            per = collections.OrderedDict()
+            for n in sorted(langs):
+                per.setdefault(n.split("_")[1], []).append(n)
+            print("espeak-ng, six other languages (%d files), vowel F1: defaults %.3f, held-out folds %.3f; %s" % (
+                len(langs), runner.summary(default_res, langs)["f1"], runner.summary(held_res, langs)["f1"],
+                " ".join("%s %.3f" % (k, runner.summary(held_res, v)["f1"]) for k, v in per.items())))
         if grid:
-            print("chosen per fold (training folds' best of the grid):")
+            print("chosen per fold (training folds' best single change; = keeps the default):")
             for key in grid:
                 print("  %-44s default %-6s folds %s  leave-source-out %s" % (
-                    key, base.get(key, "(def)"), [c.get(key) for c in chosen_per_fold],
-                    [loso_chosen[s].get(key) for s in loso_chosen] if key in vowel_grid else "-"))
+                    key, runner.default_of(key), [c.get(key, "=") for c in chosen_per_fold],
+                    [loso_chosen[s].get(key, "=") for s in loso_chosen] if key in vowel_grid else "-"))
         el = time.time() - t0
         print("%d analysis runs over %d files, %.0f s" % (runner.runs, len(names), el))
         if a.json:

@@ -115,6 +115,8 @@ endfor
 
 
 def run(cmd, **kw):
+    if cmd[0] == "sox" and "-R" not in cmd:
+        cmd = ["sox", "-R"] + cmd[1:]  # repeatable: sox's dither and noise otherwise differ per run
     r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, universal_newlines=True, **kw)
     if r.returncode != 0:
         raise RuntimeError("%s failed: %s" % (" ".join(cmd), r.stderr.strip()))

@@ -367,32 +367,36 @@ TEST_CASE("dev corpus scores (score.py) and F0 against Praat", "[analysis][corpu
     if (paper) return;
     // Regression pins, not accuracy claims: each is the dev corpus's own figure (the corpus the
     // defaults were tuned on) less a small margin, so a change that loses accuracy here fails. On
-    // speech the defaults were not tuned on the figures are lower: the held-out column is the larger
-    // held-out corpus scored the same way (issue 15's table); docs/analysis.md has both.
+    // speech the defaults were not tuned on the figures are lower. Beside each pin: the dev figure, the
+    // cross-validated one (held-out folds of corpus-dev plus scripts/make_dev_data.py's data, with the
+    // grid re-fitted on each training fold: scripts/cross_validate.py) and the review's held-out
+    // corpus (issue 15); docs/analysis.md has the tables.
     struct Pin {
         const char* metric;
         double pin;
         bool at_least;
-        double dev, held_out;
+        double dev, cross_validated, review_held_out;
     };
     const Pin pins[] = {
-        {"f1", 0.96, true, 0.97, 0.948},
-        {"onset_mae_ms", 16.8, false, 16.1, 18.0},
-        {"f0_median_cents", 10.0, false, 9.4, 9.0},
-        {"f0_gross_rate", 0.01, false, 0.0, 0.005},
-        {"p3_accented", 0.70, true, 0.73, 0.658},
-        {"r3_accented", 0.45, true, 0.51, 0.476},
-        {"prom_spearman", 0.60, true, 0.625, 0.643},
+        {"f1", 0.96, true, 0.97, 0.961, 0.948},
+        {"onset_mae_ms", 16.8, false, 16.1, 16.7, 18.0},
+        {"f0_median_cents", 10.0, false, 9.4, 9.7, 9.0},
+        {"f0_gross_rate", 0.01, false, 0.0, 0.007, 0.005},
+        {"p3_accented", 0.70, true, 0.73, 0.669, 0.658},
+        {"r3_accented", 0.45, true, 0.51, 0.458, 0.476},
+        {"prom_spearman", 0.60, true, 0.625, 0.575, 0.643},
     };
     for (const Pin& p : pins) {
         const double value = tot[p.metric].get<double>();
         INFO("regression pin " << p.metric << ": " << value << (p.at_least ? " >= " : " <= ") << p.pin << " (dev "
-                               << p.dev << ", held-out " << p.held_out << ")");
+                               << p.dev << ", cross-validated " << p.cross_validated << ", review's held-out "
+                               << p.review_held_out << ")");
         CHECK((p.at_least ? value >= p.pin : value <= p.pin));
     }
     const auto by = nlohmann::json::parse(test::read_text(score_json))["by_source"];
-    CHECK(by["human"]["f1"].get<double>() >= 0.92);     // regression pin: dev 0.93, held-out 0.858
-    CHECK(by["degraded"]["f1"].get<double>() >= 0.97);  // regression pin: dev 0.99, held-out 0.853
+    // regression pins: dev 0.93 / 0.99, cross-validated 0.917 / 0.955, review's held-out 0.858 / 0.853
+    CHECK(by["human"]["f1"].get<double>() >= 0.92);
+    CHECK(by["degraded"]["f1"].get<double>() >= 0.97);
 }
 
 namespace {

@@ -23,6 +23,12 @@ find_package(meshoptimizer REQUIRED CONFIG)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 pkg_check_modules(SAMPLERATE REQUIRED IMPORTED_TARGET samplerate)
+# nettle-dev: SHA-256 for the batch side-car manifests (6x the former hand-written one, docs/batch.md).
+pkg_check_modules(NETTLE REQUIRED IMPORTED_TARGET nettle)
+# libmimalloc-dev: the executables' allocator (src/common/allocator.cpp; not under the sanitizers).
+if(NOT PROMANIM_SANITIZE AND NOT PROMANIM_FUZZ)
+  find_package(mimalloc 2.0 REQUIRED CONFIG)
+endif()
 
 # Warnings apply to the project's own code only; third-party headers are included as SYSTEM.
 set(PROMANIM_WARNINGS -Wall -Wextra -Wshadow -Wpedantic -Wconversion -Wno-sign-conversion

@@ -5,11 +5,13 @@
 #   scripts/setup.sh            build + test dependencies
 #   scripts/setup.sh --build    build dependencies only (enough to run promanim)
 #   scripts/setup.sh --fuzz     also clang-14 and libFuzzer (scripts/fuzz.sh)
+#   scripts/setup.sh --bench    also the libraries of the library A/Bs (bench/bench_libraries.sh) and perf
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 build_packages=(build-essential cmake pkg-config libtinygltf-dev libglm-dev libsndfile1-dev libeigen3-dev
-                libcli11-dev catch2 nlohmann-json3-dev libsamplerate0-dev libmeshoptimizer-dev)
+                libcli11-dev catch2 nlohmann-json3-dev libsamplerate0-dev libmeshoptimizer-dev nettle-dev
+                libmimalloc-dev)
 # sox and espeak-ng make test audio, praat is the pitch/intensity oracle, time measures benchmarks,
 # parallel runs the batch recipe test, chromium + nodejs/npm run the validator, the report test and the
 # three.js client test, blender + python3-numpy (its glTF importer needs numpy) the Blender import test.
@@ -17,10 +19,14 @@ build_packages=(build-essential cmake pkg-config libtinygltf-dev libglm-dev libs
 # (79.5 MB downloaded, the rest was cached), 159 s for `apt-get install blender`, 21 s for python3-numpy.
 test_packages=(sox libsox-fmt-all espeak-ng praat time parallel chromium nodejs npm blender python3-numpy)
 fuzz_packages=(clang-14 libclang-rt-14-dev)
+# FFTW lost its A/B against LaneFft, jemalloc against mimalloc (docs/performance.md); bench/ still builds
+# them in when present, to repeat the comparison.
+bench_packages=(libfftw3-dev libjemalloc-dev linux-perf)
 
 packages=("${build_packages[@]}")
 [[ "${1:-}" == "--build" ]] || packages+=("${test_packages[@]}")
 [[ "${1:-}" == "--fuzz" ]] && packages+=("${fuzz_packages[@]}")
+[[ "${1:-}" == "--bench" ]] && packages+=("${bench_packages[@]}")
 
 missing=()
 for p in "${packages[@]}"; do

@@ -58,7 +58,8 @@ target_include_directories(promanim_core PUBLIC ${PROJECT_SOURCE_DIR}/include PR
 target_compile_options(promanim_core PRIVATE ${PROMANIM_WARNINGS})
 target_compile_definitions(promanim_core PUBLIC PROMANIM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(promanim_core
-  PUBLIC glm::glm
+  # nettle: promanim/batch.hpp's Sha256 holds nettle's sha256_ctx.
+  PUBLIC glm::glm PkgConfig::NETTLE
   PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json Eigen3::Eigen PkgConfig::SNDFILE PkgConfig::SAMPLERATE
           # Only gltf/meshopt_views.cpp includes meshoptimizer.h (whose API macro defaults to nothing), so
           # the library is linked without its usage requirements: they would change every file's flags.
@@ -75,12 +76,21 @@ if(NOT CMAKE_BUILD_TYPE STREQUAL "Debug")
     PROPERTIES COMPILE_OPTIONS -O3)
 endif()
 
-# Large blocks on transparent huge pages (common/huge_page_new.cpp says why): linked into the
-# executables, never part of the library.
-add_library(promanim_allocator OBJECT common/huge_page_new.cpp)
-target_compile_options(promanim_allocator PRIVATE ${PROMANIM_WARNINGS})
+# The executables' allocator: mimalloc with large OS pages (common/allocator.cpp says why): linked
+# into the executables, never part of the library, and left out under the sanitizers.
+if(PROMANIM_SANITIZE OR PROMANIM_FUZZ)
+  add_library(promanim_allocator INTERFACE)
+else()
+  add_library(promanim_allocator OBJECT common/allocator.cpp)
+  target_compile_options(promanim_allocator PRIVATE ${PROMANIM_WARNINGS})
+  target_compile_definitions(promanim_allocator PRIVATE PROMANIM_USE_MIMALLOC)
+  # PUBLIC: whatever links the allocator links libmimalloc, whose malloc then serves the whole process.
+  target_link_libraries(promanim_allocator PUBLIC mimalloc)
+endif()
 
-add_executable(promanim
+# The command line as an object library: promanim links it with the allocator above, and bench/
+# links the same objects with other allocators for the allocator A/B (bench/bench_allocators.sh).
+add_library(promanim_cli OBJECT
   cli/main.cpp
   cli/animate_command.cpp
   cli/analyze_command.cpp
@@ -90,6 +100,9 @@ add_executable(promanim
   cli/inspect_command.cpp
   cli/init_profile_command.cpp
 )
-target_compile_options(promanim PRIVATE ${PROMANIM_WARNINGS})
-target_include_directories(promanim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(promanim PRIVATE promanim_allocator promanim_core CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_options(promanim_cli PRIVATE ${PROMANIM_WARNINGS})
+target_include_directories(promanim_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(promanim_cli PRIVATE promanim_core CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+add_executable(promanim)
+target_link_libraries(promanim PRIVATE promanim_cli promanim_allocator promanim_core CLI11::CLI11 nlohmann_json::nlohmann_json)

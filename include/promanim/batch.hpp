@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include <nettle/sha2.h>
+
 #include "promanim/error.hpp"
 #include "promanim/pipeline.hpp"
 
@@ -18,6 +20,8 @@ namespace promanim {
 
 // ---- SHA-256 (FIPS 180-4), for the side-car manifest ------------------------------------------
 
+// nettle's sha256 (nettle-dev), which uses the CPU's SHA instructions where there are any: 6x the
+// former hand-written one on the CI machine (bench/sha256_bench.cpp, docs/batch.md).
 class Sha256 {
 public:
     Sha256();
@@ -25,11 +29,7 @@ public:
     std::string hex_digest();  // lower-case hex; call once
 
 private:
-    void compress(const std::uint8_t* block);
-    std::array<std::uint32_t, 8> state_;
-    std::array<std::uint8_t, 64> buffer_{};
-    std::size_t buffered_ = 0;
-    std::uint64_t length_ = 0;
+    sha256_ctx ctx_;
 };
 
 std::string sha256_hex(const std::string& bytes);

@@ -1,4 +1,6 @@
-// Global operator new/delete that back large blocks with transparent huge pages.
+// Global operator new/delete that back large blocks with transparent huge pages: promanim's allocator
+// until issue 15, now only the baseline of the allocator A/B (bench/bench_libraries.sh): mimalloc with
+// large OS pages (src/common/allocator.cpp) was as fast in the same run.
 //
 // Why: a run over an hour of speech holds a handful of whole-file arrays (the decoded samples, the
 // decimated and band-passed signals, the baked curves, the output buffer), hundreds of MB that are
@@ -13,8 +15,8 @@
 // every free, is plain malloc/free, so the two kinds need no bookkeeping (aligned_alloc'ed memory is
 // released by free).
 //
-// Linked into the executables only (promanim, the benchmark, the tests), never into the library a user
-// might embed, and compiled out under AddressSanitizer, whose own operator new must stay in charge.
+// Linked into build/bench/promanim_with_huge_page_new only, and compiled out under AddressSanitizer,
+// whose own operator new must stay in charge.
 #if defined(__has_feature)
 #if __has_feature(address_sanitizer)
 #define PROMANIM_NO_NEW_REPLACEMENT 1

@@ -1,8 +1,8 @@
 // LaneFft (lane_fft.hpp): Eigen's kissfft, four signals at a time.
-// Kept over FFTW 3 (issue 15, bench/fft_bench.cpp, docs/performance.md): FFTW's SIMD codelets are 10-20 %
-// faster on these jobs (0.80-0.98x LaneFft's time) but are chosen by the CPU they run on, and their
+// Kept over FFTW 3 (issue 15, bench/fft_bench.cpp, docs/performance.md): FFTW's SIMD codelets are up to a
+// third faster on these jobs (0.68-0.98x LaneFft's time, two runs) but are chosen by the CPU they run on, and their
 // results differ in the last bits from FFTW's own scalar path in ~87 % of values, so tags would depend
-// on the machine of a farm; FFTW's scalar path (FFTW_NO_SIMD), the same everywhere, takes 2.4-3.2x
+// on the machine of a farm; FFTW's scalar path (FFTW_NO_SIMD), the same everywhere, takes 1.9-3.2x
 // LaneFft's time. These lanes are plain vector arithmetic without fused multiply-add: the same bits on
 // every machine.
 #include "analysis/lane_fft.hpp"

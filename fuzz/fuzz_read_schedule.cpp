@@ -14,6 +14,7 @@
 
 #include "promanim/bake.hpp"
 #include "promanim/error.hpp"
+#include "promanim/motion.hpp"
 #include "promanim/profile.hpp"
 #include "promanim/rig.hpp"
 #include "promanim/schedule.hpp"
@@ -35,7 +36,10 @@ const Character& character() {
         Character ch{promanim::read_rig(root + "/rigs/pim.glb", promanim::RigLimits{}), {},
                      promanim::load_profile(root + "/profiles/pim.json")};
         ch.scene = ch.document.rig();
-        promanim::add_procedural_head(ch.scene, ch.profile.gestures, ch.profile.gaze.forward);
+        const promanim::GestureLibrary head =
+            promanim::make_procedural_head(ch.scene, ch.profile.gestures, ch.profile.gaze.forward);
+        ch.scene.clips.insert(ch.scene.clips.end(), head.clips.begin(), head.clips.end());
+        ch.profile.gestures = promanim::with_library(ch.profile.gestures, head, ch.document.rig());
         return ch;
     }();
     return c;
@@ -61,7 +65,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (!promanim::validate(schedule).empty() || schedule.duration_s > 60.0) return 0;
     for (const promanim::ClipEvent& c : schedule.clips)
         if (ch.scene.find_clip(c.clip) < 0) return 0;  // the bake command refuses these with a message
-    promanim::Tracks tracks = promanim::bake(schedule, ch.scene, ch.profile, ch.profile.animation.fps);
+    promanim::Tracks tracks = promanim::bake(schedule, ch.scene, promanim::bake_params(ch.profile));
     if (!promanim::validate(tracks).empty()) std::abort();
     (void)promanim::reduce_keys(tracks, ch.profile.bake);
     if (!promanim::validate(tracks).empty()) std::abort();

@@ -25,10 +25,12 @@ add_library(promanim_core STATIC
   analysis/band_levels.cpp
   profile/profile.cpp
   profile/json_reader.cpp
+  profile/character_set.cpp
   schedule/schedule.cpp
   schedule/lipsync.cpp
   schedule/rhubarb.cpp
   schedule/blinks.cpp
+  schedule/breaths.cpp
   schedule/gestures.cpp
   schedule/face.cpp
   schedule/gaze.cpp

@@ -8,8 +8,13 @@
 
 #include <glm/gtc/quaternion.hpp>
 
+#include <nlohmann/json.hpp>
+
 #include "promanim/bake.hpp"
+#include "promanim/motion.hpp"
 #include "promanim/profile.hpp"
+#include "promanim/rig_map.hpp"
+#include "promanim/schedule.hpp"
 #include "test_support.hpp"
 
 using namespace promanim;
@@ -48,7 +53,7 @@ TEST_CASE("key reduction keeps every local extremum and stays within tolerance",
     tracks.last_frame = 300;
     tracks.tracks.push_back(scalar_weights(v));
     const Track dense = tracks.tracks[0];
-    BakeParams p;
+    ReduceParams p;
     p.weight_tolerance = 0.01;
     const ReduceStats stats = reduce_keys(tracks, p);
     const Track& reduced = tracks.tracks[0];
@@ -71,7 +76,7 @@ TEST_CASE("plateaus keep both ends so a closed jaw stays closed", "[bake]") {
     Tracks tracks;
     tracks.last_frame = 99;
     tracks.tracks.push_back(scalar_weights(v));
-    reduce_keys(tracks, BakeParams{});
+    reduce_keys(tracks, ReduceParams{});
     for (std::int32_t f = 0; f <= 40; ++f) CHECK(interpolate(tracks.tracks[0], f, 0) == 0.0f);
 }
 
@@ -89,7 +94,7 @@ TEST_CASE("rotation reduction measures the slerp angle", "[bake]") {
     Tracks tracks;
     tracks.last_frame = 60;
     tracks.tracks.push_back(t);
-    reduce_keys(tracks, BakeParams{});
+    reduce_keys(tracks, ReduceParams{});
     CHECK(tracks.tracks[0].frames == std::vector<std::int32_t>{0, 60});
 }
 
@@ -104,7 +109,7 @@ TEST_CASE("baking covers the whole audio and maps controllers onto their bounds"
     s.jaw_open.step_s = 0.01;
     s.jaw_open.values.assign(202, 1.0f);
     s.blinks = {{1.0, 0.15, 0.35}};
-    Tracks tracks = bake(s, doc.rig(), profile, 30.0);
+    Tracks tracks = bake(s, doc.rig(), bake_params(profile));
     CHECK(tracks.last_frame == 61);  // ceil(2.01 * 30): the last frame is at or after the end
     CHECK(validate(tracks).empty());
     REQUIRE(tracks.tracks.size() == 2);  // the face mesh's weights and the head rotation
@@ -185,14 +190,12 @@ TEST_CASE("a clip moves only its set's nodes (masks)", "[bake]") {
     const Profile profile = load_profile(test::bundled_profile());
     Schedule empty;
     empty.duration_s = 3.0;
-    const Tracks base = bake(empty, rig, profile, 30.0);
-    const std::pair<const char*, const ClipSetParams*> sets[] = {{"head", &profile.gestures.head},
-                                                                 {"body", &profile.gestures.body},
-                                                                 {"arms", &profile.gestures.arms},
-                                                                 {"legs", &profile.gestures.legs}};
-    for (const auto& [set, params] : sets) {
+    const Tracks base = bake(empty, rig, bake_params(profile));
+    for (const CharacterSetInfo& info : character_sets()) {
+        const CharacterSet set = info.set;
+        const ClipSetParams* params = &profile.gestures[set];
         for (const std::string& clip : params->clips) {
-            INFO("set " << set << ", clip " << clip);
+            INFO("set " << info.name << ", clip " << clip);
             REQUIRE(rig.find_clip(clip) >= 0);
             Schedule s = empty;
             ClipEvent e;
@@ -202,7 +205,7 @@ TEST_CASE("a clip moves only its set's nodes (masks)", "[bake]") {
             e.end_s = 0.5 + std::min(2.0, rig.clips[static_cast<std::size_t>(rig.find_clip(clip))].duration_s);
             e.stroke_s = (e.start_s + e.end_s) / 2;
             s.clips.push_back(e);
-            const Tracks with = bake(s, rig, profile, 30.0);
+            const Tracks with = bake(s, rig, bake_params(profile));
             int moved = 0;
             for (std::size_t n = 0; n < rig.nodes.size(); ++n) {
                 const auto a = rotation_curve(base, rig, static_cast<int>(n));
@@ -237,7 +240,7 @@ TEST_CASE("cross-fades are continuous at every frame, and without them the cut s
     // The clip's own largest step at 30 fps, played whole with long blends.
     auto event = [&](const std::string& clip, double start, double end, double blend) {
         ClipEvent e;
-        e.set = "head";
+        e.set = CharacterSet::head;
         e.clip = clip;
         e.start_s = start;
         e.end_s = end;
@@ -249,11 +252,11 @@ TEST_CASE("cross-fades are continuous at every frame, and without them the cut s
     whole.duration_s = 6.0;
     const double nod_length = rig.clips[static_cast<std::size_t>(nod)].duration_s;
     whole.clips = {event("head_nod", 0.5, 0.5 + nod_length, 0.3)};
-    const float own_step = largest_step_degrees(rotation_curve(bake(whole, rig, profile, 30.0), rig, head));
+    const float own_step = largest_step_degrees(rotation_curve(bake(whole, rig, bake_params(profile)), rig, head));
     REQUIRE(own_step > 0.05f);
 
     // Cut the nod where it is furthest from the rest pose, so a cut without blending must jump.
-    const auto played = rotation_curve(bake(whole, rig, profile, 30.0), rig, head);
+    const auto played = rotation_curve(bake(whole, rig, bake_params(profile)), rig, head);
     const glm::quat rest = rig.nodes[static_cast<std::size_t>(head)].rotation;
     std::size_t apex = 0;
     float apex_angle = 0.0f;
@@ -266,14 +269,161 @@ TEST_CASE("cross-fades are continuous at every frame, and without them the cut s
     Schedule cut = whole;
     cut.clips = {event("head_nod", 0.5, cut_s, 0.2), event("head_shake", cut_s + 1.0, cut_s + 2.2, 0.25),
                  event("head_nod", cut_s + 2.1, cut_s + 2.1 + nod_length, 0.25)};
-    const float blended = largest_step_degrees(rotation_curve(bake(cut, rig, profile, 30.0), rig, head));
+    const float blended = largest_step_degrees(rotation_curve(bake(cut, rig, bake_params(profile)), rig, head));
     INFO("own step " << own_step << " deg, apex " << apex_angle << " deg, blended cut " << blended << " deg");
     CHECK(blended < 2.5f * own_step + 0.5f);
 
     Schedule hard = cut;
     for (ClipEvent& e : hard.clips) e.blend_in_s = e.blend_out_s = 0.0;
-    const float jumped = largest_step_degrees(rotation_curve(bake(hard, rig, profile, 30.0), rig, head));
+    const float jumped = largest_step_degrees(rotation_curve(bake(hard, rig, bake_params(profile)), rig, head));
     INFO("unblended cut " << jumped << " deg");
     CHECK(jumped > 0.8f * apex_angle);
     CHECK(jumped > blended * 1.5f);
+}
+
+namespace {
+
+// A rig clip's rotation at clip time t, as the glTF LINEAR sampler gives it (slerp between keys).
+glm::quat clip_rotation(const RigClip& clip, int node, double t, const glm::quat& otherwise) {
+    for (const ClipChannel& ch : clip.channels) {
+        if (ch.node != node || ch.path != TrackPath::Rotation || ch.times.empty()) continue;
+        auto it = std::upper_bound(ch.times.begin(), ch.times.end(), static_cast<float>(t));
+        const auto at = [&](std::size_t k) { return glm::quat(ch.values[4 * k + 3], ch.values[4 * k], ch.values[4 * k + 1], ch.values[4 * k + 2]); };
+        if (it == ch.times.begin()) return at(0);
+        const std::size_t k = static_cast<std::size_t>(it - ch.times.begin()) - 1;
+        if (k + 1 >= ch.times.size() || ch.step) return at(k);
+        const float u = static_cast<float>((t - ch.times[k]) / (ch.times[k + 1] - ch.times[k]));
+        return glm::slerp(at(k), at(k + 1), u);
+    }
+    return otherwise;
+}
+
+float degrees_apart(const glm::quat& a, const glm::quat& b) {
+    return glm::degrees(2.0f * std::acos(std::min(1.0f, std::abs(glm::dot(glm::normalize(a), glm::normalize(b))))));
+}
+
+}  // namespace
+
+TEST_CASE("an idle clip as the base: library gestures layer on it, it plays where none is, the output validates", "[bake][slow]") {
+    PROMANIM_REQUIRE_SHARED();
+    PROMANIM_REQUIRE_TOOL("gltf-validator");
+    const std::filesystem::path rig_path = *test::shared_dir() / "rigs" / "RobotExpressive.glb";
+    const RigDocument doc = read_rig(rig_path, RigLimits{});
+    const Rig& rig = doc.rig();
+    const RigMap map = map_rig(rig, read_vrm_info(doc));
+    // init-profile's profile, told to loop the rig's Idle (its arms are 27 deg out, so init-profile
+    // does not propose it) and to beat with the library's arm gestures on top.
+    auto init = nlohmann::ordered_json::parse(make_profile_json(rig, map, rig_path.string()));
+    init["base"]["idle_clip"] = "Idle";
+    init["gestures"]["arms"]["library"] = "only";
+    Profile profile = parse_profile(init.dump(), "idle.json");
+    const BaseLayer base = make_base_layer(rig, map, profile.base, profile.gaze.forward);
+    const int idle = rig.find_clip("Idle");
+    REQUIRE(idle >= 0);
+    REQUIRE(base.idle_clip == idle);
+    const RigClip& idle_clip = rig.clips[static_cast<std::size_t>(idle)];
+    const GestureLibrary library = make_gesture_library(rig, map, base, profile.gestures.library, profile.gaze.forward);
+    profile.gestures = with_library(profile.gestures, library, rig);
+    Rig scene = rig;
+    scene.clips.insert(scene.clips.end(), library.clips.begin(), library.clips.end());
+    const int beat_index = scene.find_clip("promanim:beat_left");
+    REQUIRE(beat_index >= 0);
+    const RigClip& beat = scene.clips[static_cast<std::size_t>(beat_index)];
+    REQUIRE(beat.stroke_s);
+
+    // Longer than one loop of the idle, one beat in the middle.
+    Schedule s;
+    s.duration_s = 2.5 * idle_clip.duration_s + 2.0;
+    ClipEvent e;
+    e.set = CharacterSet::arms;
+    e.clip = beat.name;
+    e.start_s = 2.0;
+    e.end_s = e.start_s + beat.duration_s;
+    e.stroke_s = e.start_s + *beat.stroke_s;
+    e.blend_in_s = e.blend_out_s = 0.1;
+    s.clips.push_back(e);
+    const BakeParams params = bake_params(profile);
+    const Tracks tracks = bake(s, scene, params, base);
+    REQUIRE(validate(tracks).empty());
+
+    const int upper = map.node(Role::UpperArmL);
+    REQUIRE(upper >= 0);
+    const glm::quat rest = rig.nodes[static_cast<std::size_t>(upper)].rotation;
+    const auto curve = rotation_curve(tracks, rig, upper);
+    int idle_frames = 0, wrapped = 0;
+    for (std::size_t f = 0; f < curve.size(); ++f) {
+        const double t = static_cast<double>(f) / params.fps;
+        if (t >= e.start_s - 1e-9 && t <= e.end_s + 1e-9) continue;
+        // No gesture: the idle plays, looping.
+        const glm::quat expected = clip_rotation(idle_clip, upper, std::fmod(t, idle_clip.duration_s), rest);
+        INFO("frame " << f);
+        CHECK(degrees_apart(curve[f], expected) < 0.05f);
+        ++idle_frames;
+        wrapped += t > idle_clip.duration_s;
+    }
+    CHECK(idle_frames > 0);
+    CHECK(wrapped > 0);
+    // The idle moves the arm (so the check above can fail), and at the beat's stroke the arm is the
+    // idle's pose turned by the beat's delta: the gesture layers on the idle, not on the bind pose.
+    float idle_motion = 0.0f;
+    for (std::size_t f = 1; f < curve.size(); ++f) idle_motion = std::max(idle_motion, degrees_apart(curve[f], curve[0]));
+    CHECK(idle_motion > 0.5f);
+    const auto stroke_frame = static_cast<std::size_t>(std::lround(e.stroke_s * params.fps));
+    const double ts = static_cast<double>(stroke_frame) / params.fps;
+    const glm::quat idle_now = clip_rotation(idle_clip, upper, std::fmod(ts, idle_clip.duration_s), rest);
+    const glm::quat beat_delta = glm::inverse(rest) * clip_rotation(beat, upper, ts - e.start_s, rest);
+    CHECK(degrees_apart(beat_delta, glm::quat(1, 0, 0, 0)) > 3.0f);
+    CHECK(degrees_apart(curve[stroke_frame], idle_now * beat_delta) < 0.05f);
+    CHECK(degrees_apart(curve[stroke_frame], idle_now) > 3.0f);
+
+    // The whole command with that profile: the schedule has library arm beats, the output validates
+    // with no issue the rig itself does not have.
+    test::TempDir dir("idle-base");
+    const auto profile_path = dir / "idle.json", out = dir / "idle.glb", schedule = dir / "idle.schedule.json";
+    test::write_text(profile_path, init.dump(2));
+    const auto run = test::run_promanim({test::example_speech().string(), "--rig", rig_path.string(), "--profile",
+                                         profile_path.string(), "-o", out.string(), "--schedule-out", schedule.string()});
+    INFO(run.err);
+    REQUIRE(run.exit_code == 0);
+    const auto written = nlohmann::json::parse(test::read_text(schedule));
+    int beats = 0;
+    for (const auto& c : written["clips"])
+        beats += c["set"] == "arms" && c["clip"].get<std::string>().rfind("promanim:beat", 0) == 0;
+    CHECK(beats >= 3);
+    const auto before = test::validate_gltf(rig_path);
+    const auto after = test::validate_gltf(out);
+    REQUIRE(before);
+    REQUIRE(after);
+    CHECK(after->errors <= before->errors);  // RobotExpressive carries validator errors of its own
+    for (const std::string& issue : after->codes_and_pointers) {
+        INFO("validator: " << issue);
+        CHECK(std::count(before->codes_and_pointers.begin(), before->codes_and_pointers.end(), issue) >= 1);
+    }
+}
+
+TEST_CASE("breathing follows the schedule's breaths: full at the peak, exhaled outside them", "[bake]") {
+    const RigDocument doc = read_rig(test::bundled_rig(), RigLimits{});
+    const Rig& rig = doc.rig();
+    const RigMap map = map_rig(rig, read_vrm_info(doc));
+    const Profile profile = load_profile(test::bundled_profile());
+    const BaseLayer base = make_base_layer(rig, map, profile.base, profile.gaze.forward);
+    const int chest = map.node(Role::Chest) >= 0 ? map.node(Role::Chest) : map.node(Role::Spine);
+    REQUIRE(chest >= 0);
+    Schedule s;
+    s.duration_s = 6.0;
+    s.breaths.push_back({1.0, 1.5, 4.0});
+    BakeParams params = bake_params(profile);
+    params.fps = 30.0;
+    const auto curve = rotation_curve(bake(s, rig, params, base), rig, chest);
+    std::vector<float> turn;
+    for (const glm::quat& q : curve) turn.push_back(degrees_apart(q, curve[0]));
+    const auto peak = static_cast<std::size_t>(std::max_element(turn.begin(), turn.end()) - turn.begin());
+    CHECK(peak == 45);  // 1.5 s
+    CHECK(turn[peak] > 0.3f);
+    for (std::size_t f = 0; f < turn.size(); ++f)
+        if (f <= 30 || f >= 120) CHECK(turn[f] < 1e-3f);  // exhaled before 1 s and after 4 s
+    // Without breaths in the schedule the steady sine breathes (the chest moves before 1 s too).
+    s.breaths.clear();
+    const auto steady = rotation_curve(bake(s, rig, params, base), rig, chest);
+    CHECK(degrees_apart(steady[30], steady[0]) > 0.05f);
 }

@@ -784,3 +784,95 @@ TEST_CASE("face: consonant shapes from Oculus, Rocketbox and ARKit vocabularies,
         CHECK(has_note(map, "controllers.viseme_PP: no lip-closing shape") == c.pp.empty());
     }
 }
+
+namespace {
+
+// A clip on the synthetic humanoid (humanoid(): nodes in kOrder) that holds the arms down (the T-pose's
+// upper arms turned by `arm_deg` about the facing) and moves every mapped joint by a small wave of
+// `wave_deg` over `seconds`, back where it started when `loops`; `legs_deg` bends the thighs forward
+// (a sitting loop), `head_only` keys the head and nothing else.
+RigClip idle_like(const Rig& rig, const std::string& name, double wave_deg, bool loops, double arm_deg = 80.0,
+                  double legs_deg = 0.0, bool head_only = false) {
+    RigClip clip;
+    clip.name = name;
+    clip.duration_s = 3.0;
+    for (std::size_t i = 0; i < std::size(kOrder); ++i) {
+        if (head_only && kOrder[i] != Role::Head) continue;
+        ClipChannel ch;
+        ch.node = static_cast<int>(i);
+        ch.path = TrackPath::Rotation;
+        ch.components = 4;
+        glm::quat hold = rig.nodes[i].rotation;
+        if (kOrder[i] == Role::UpperArmL) hold = hold * glm::angleAxis(glm::radians(static_cast<float>(-arm_deg)), glm::vec3(0, 0, 1));
+        if (kOrder[i] == Role::UpperArmR) hold = hold * glm::angleAxis(glm::radians(static_cast<float>(arm_deg)), glm::vec3(0, 0, 1));
+        if (kOrder[i] == Role::UpperLegL || kOrder[i] == Role::UpperLegR)
+            hold = hold * glm::angleAxis(glm::radians(static_cast<float>(-legs_deg)), glm::vec3(1, 0, 0));
+        for (int k = 0; k <= 12; ++k) {
+            const double u = k / 12.0;
+            const double wave = wave_deg * std::sin(2.0 * 3.14159265358979 * u) + (loops ? 0.0 : 10.0 * u);
+            const glm::quat q = hold * glm::angleAxis(glm::radians(static_cast<float>(wave)), glm::vec3(1, 0, 0));
+            ch.times.push_back(static_cast<float>(u * clip.duration_s));
+            ch.values.insert(ch.values.end(), {q.x, q.y, q.z, q.w});
+        }
+        clip.channels.push_back(std::move(ch));
+    }
+    return clip;
+}
+
+const std::vector<std::string> kPlainNames{"Hips", "Spine", "Chest", "Neck", "Head", "LeftShoulder", "LeftArm",
+                                           "LeftForeArm", "LeftHand", "RightShoulder", "RightArm", "RightForeArm",
+                                           "RightHand", "LeftUpLeg", "LeftLeg", "LeftFoot", "RightUpLeg", "RightLeg",
+                                           "RightFoot"};
+
+}  // namespace
+
+TEST_CASE("init-profile recognises an idle clip by its motion, whatever its name", "[rigmap]") {
+    struct Case {
+        RigClip clip;
+        bool proposed;
+        const char* why;
+    };
+    const Rig bare = humanoid(kPlainNames);
+    const std::vector<Case> cases{
+        {idle_like(bare, "Loop_A", 2.0, true), true, "loops, moves 2 deg, holds the whole standing body"},
+        {idle_like(bare, "Loop_A", 30.0, true), false, "moves 30 deg: a gesture, not an idle"},
+        {idle_like(bare, "Loop_A", 2.0, false), false, "ends 10 deg from where it starts: does not loop"},
+        {idle_like(bare, "Loop_A", 0.0, true), false, "does not move: a held pose"},
+        {idle_like(bare, "Loop_A", 2.0, true, 80.0, 80.0), false, "thighs forward 80 deg: a sitting loop"},
+        {idle_like(bare, "Loop_A", 2.0, true, 63.0), false, "arms 27 deg from down (as RobotExpressive's Idle)"},
+        {idle_like(bare, "Loop_A", 2.0, true, 80.0, 0.0, true), false, "keys the head only: a head clip"},
+    };
+    for (const Case& c : cases) {
+        INFO(c.why);
+        Rig rig = bare;
+        rig.clips.push_back(c.clip);
+        const RigMap map = map_rig(rig, VrmInfo{});
+        REQUIRE(is_humanoid(rig, map));
+        const json p = json::parse(make_profile_json(rig, map, "synthetic.glb"));
+        CHECK((p["base"]["idle_clip"] == "Loop_A") == c.proposed);
+        // An idle is never a gesture of a set; the head-only clip is the head's.
+        for (const char* set : {"head", "body", "arms", "legs"}) {
+            const auto& clips = p["gestures"][set]["clips"];
+            const bool listed = std::find(clips.begin(), clips.end(), "Loop_A") != clips.end();
+            if (c.proposed) CHECK_FALSE(listed);
+        }
+        if (c.proposed) {
+            CHECK(p["base"]["$idle_clip"].get<std::string>().find("by its motion") != std::string::npos);
+            // The profile it writes loads and loops the clip as the base.
+            const Profile profile = parse_profile(p.dump(), "synthetic.json");
+            const BaseLayer base = make_base_layer(rig, map, profile.base, profile.gaze.forward);
+            CHECK(base.idle_clip == rig.find_clip("Loop_A"));
+        }
+    }
+    // The arms-out idle says why it is not the base.
+    Rig rig = bare;
+    rig.clips.push_back(idle_like(bare, "Loop_A", 2.0, true, 63.0));
+    const json p = json::parse(make_profile_json(rig, map_rig(rig, VrmInfo{}), "synthetic.glb"));
+    CHECK(p["base"]["$idle_clip"].get<std::string>().find("27 deg from hanging down") != std::string::npos);
+    // A name that says idle is enough when the arms hang, even for a clip that moves a lot.
+    Rig named = bare;
+    named.clips.push_back(idle_like(bare, "Idle_Look_Around", 30.0, true));
+    const json q = json::parse(make_profile_json(named, map_rig(named, VrmInfo{}), "synthetic.glb"));
+    CHECK(q["base"]["idle_clip"] == "Idle_Look_Around");
+    CHECK(q["base"]["$idle_clip"].get<std::string>().find("by its name") != std::string::npos);
+}

@@ -13,6 +13,7 @@
 #include "promanim/analysis.hpp"
 #include "promanim/profile.hpp"
 #include "promanim/rig.hpp"
+#include "promanim/motion.hpp"
 #include "promanim/schedule.hpp"
 #include "test_support.hpp"
 
@@ -334,7 +335,7 @@ TEST_CASE("head strokes land on the peaks of vowels at or above the level", "[sc
     const auto clips = schedule_gestures(a, bundled(), p.gestures, 7);
     std::size_t head = 0;
     for (const ClipEvent& c : clips) {
-        if (c.set != "head") continue;
+        if (c.set != CharacterSet::head) continue;
         ++head;
         REQUIRE(c.vowel >= 0);
         const Vowel& v = a.vowels[static_cast<std::size_t>(c.vowel)];
@@ -361,10 +362,10 @@ TEST_CASE("no two clips overlap in one set and excluded pairs never clash", "[sc
     CHECK(validate(s).empty());
     std::size_t scratches = 0;
     for (const ClipEvent& arm : clips) {
-        if (arm.set != "arms") continue;
+        if (arm.set != CharacterSet::arms) continue;
         scratches += arm.clip == "arms_head_scratch";
         for (const ClipEvent& head : clips) {
-            if (head.set != "head" || head.end_s <= arm.start_s || head.start_s >= arm.end_s) continue;
+            if (head.set != CharacterSet::head || head.end_s <= arm.start_s || head.start_s >= arm.end_s) continue;
             for (const auto& [h, ar] : p.gestures.exclusions) CHECK_FALSE((h == head.clip && ar == arm.clip));
         }
     }
@@ -379,13 +380,14 @@ TEST_CASE("body and leg shift counts follow frequency times vowel count", "[sche
         p.gestures.body.frequency = f;
         p.gestures.legs.frequency = f / 2;
         const auto clips = schedule_gestures(a, bundled(), p.gestures, 3);
-        const auto count = [&](const char* set) {
+        const auto count = [&](CharacterSet set) {
             return static_cast<double>(std::count_if(clips.begin(), clips.end(), [&](const ClipEvent& c) { return c.set == set; }));
         };
         const double n = static_cast<double>(a.vowels.size());
-        INFO("frequency " << f << ": body " << count("body") << " legs " << count("legs") << " of " << n << " vowels");
-        CHECK(count("body") == Approx(f * n).epsilon(0.10));
-        CHECK(count("legs") == Approx(f / 2 * n).epsilon(0.10));
+        const double body = count(CharacterSet::body), legs = count(CharacterSet::legs);
+        INFO("frequency " << f << ": body " << body << " legs " << legs << " of " << n << " vowels");
+        CHECK(body == Approx(f * n).epsilon(0.10));
+        CHECK(legs == Approx(f / 2 * n).epsilon(0.10));
     }
 }
 
@@ -397,7 +399,7 @@ TEST_CASE("arm beats alternate sides", "[schedule]") {
     int alternations = 0, repeats = 0;
     std::string previous;
     for (const ClipEvent& c : clips) {
-        if (c.set != "arms") continue;
+        if (c.set != CharacterSet::arms) continue;
         if (!previous.empty()) (c.clip == previous ? repeats : alternations)++;
         previous = c.clip;
     }
@@ -460,11 +462,11 @@ TEST_CASE("gaze points are looked at and large shifts bring the head", "[schedul
 TEST_CASE("adding a gaze point does not change the blinks or the gestures", "[schedule]") {
     const SpeechAnalysis a = synthetic_speech(3);
     Profile p = load_profile(test::bundled_profile());
-    const Schedule s1 = schedule_behaviour(a, bundled(), p, 4);
+    const Schedule s1 = schedule_behaviour(a, bundled(), scheduler_params(p), 4);
     GazePoint extra;
     extra.node = "Hand_L";
     p.gaze.points.push_back(extra);
-    const Schedule s2 = schedule_behaviour(a, bundled(), p, 4);
+    const Schedule s2 = schedule_behaviour(a, bundled(), scheduler_params(p), 4);
     REQUIRE(s1.blinks.size() == s2.blinks.size());
     for (std::size_t i = 0; i < s1.blinks.size(); ++i) CHECK(s1.blinks[i].start_s == s2.blinks[i].start_s);
     REQUIRE(s1.clips.size() == s2.clips.size());
@@ -593,7 +595,7 @@ TEST_CASE("mouth shapes sit on every vowel scaled by prominence", "[schedule]") 
 TEST_CASE("a schedule survives its JSON form exactly", "[schedule]") {
     const SpeechAnalysis a = synthetic_speech(1);
     const Profile p = load_profile(test::bundled_profile());
-    Schedule s = schedule_behaviour(a, bundled(), p, 8);
+    Schedule s = schedule_behaviour(a, bundled(), scheduler_params(p), 8);
     s.jaw_open.values = {0.0f, 0.25f, 0.123456789f};
     const std::string text = schedule_to_json(s);
     const Schedule back = schedule_from_json(text, "s.json");
@@ -655,15 +657,26 @@ TEST_CASE("the jaw is closed inside pauses and follows the amplitude envelope", 
 }
 
 TEST_CASE("rigs without head clips get procedural nods tilts and turns in the character's frame", "[schedule]") {
-    Rig rig = bundled();
+    const Rig source = bundled();
     Profile p = load_profile(test::bundled_profile());
-    CHECK_FALSE(add_procedural_head(rig, p.gestures, p.gaze.forward));  // the profile lists head clips
+    p.gestures.procedural_head.node = "Head";
+    CHECK(make_procedural_head(source, p.gestures, p.gaze.forward).clips.empty());  // the profile lists head clips
     p.gestures.head.clips.clear();
     p.gestures.head.nodes.clear();
-    p.gestures.procedural_head.node = "Head";
-    REQUIRE(add_procedural_head(rig, p.gestures, p.gaze.forward));
+    // A pure function: new clips and their names; the rig and the parameters stay as they were.
+    const std::size_t clips_before = source.clips.size();
+    const GestureLibrary head = make_procedural_head(source, p.gestures, p.gaze.forward);
+    CHECK(source.clips.size() == clips_before);
+    CHECK(p.gestures.head.clips.empty());
+    REQUIRE(head.clips.size() == 5);
+    CHECK(head.of(CharacterSet::head).size() == 5);
+    for (CharacterSet other : {CharacterSet::body, CharacterSet::arms, CharacterSet::legs}) CHECK(head.of(other).empty());
+    for (const RigClip& c : head.clips)
+        for (const ClipChannel& ch : c.channels) CHECK(ch.node == source.find_node("Head"));
+    Rig rig = source;
+    rig.clips.insert(rig.clips.end(), head.clips.begin(), head.clips.end());
+    p.gestures = with_library(p.gestures, head, source);
     CHECK(p.gestures.head.clips.size() == 5);
-    CHECK(p.gestures.head.nodes == std::vector<std::string>{"Head"});
     const RigClip& nod = rig.clips[static_cast<std::size_t>(rig.find_clip("promanim:nod"))];
     REQUIRE(nod.stroke_s);
     // At the stroke the face points down by the nod angle.
@@ -800,4 +813,66 @@ TEST_CASE("noise and a hum without speech keep the mouth shut", "[schedule]") {
         const Contour open = schedule_jaw(s, paper);
         CHECK(*std::max_element(open.values.begin(), open.values.end()) > 0.5f);
     }
+}
+
+TEST_CASE("breaths: inhales in the pauses ending as speech resumes, resting breaths only in silence", "[schedule]") {
+    // Tone units with pauses of 0.8 (before the first), 0.5, 0.15 (too short), 1.0 and 0.4 s (too soon
+    // after the last inhale at 12 breaths a minute: half a period is 2.5 s), then 16 s of silence.
+    SpeechAnalysis a;
+    a.duration_s = 30.0;
+    const std::pair<double, double> units[] = {{0.8, 3.0}, {3.5, 6.0}, {6.15, 9.0}, {10.0, 11.0}, {11.4, 14.0}};
+    for (const auto& [from, to] : units) {
+        ToneUnit u;
+        u.start_s = from;
+        u.end_s = to;
+        a.tone_units.push_back(u);
+    }
+    BaseParams p;
+    REQUIRE(p.breath_at_pauses);
+    const std::vector<BreathEvent> b = schedule_breaths(a, p);
+    Schedule s;
+    s.duration_s = a.duration_s;
+    s.breaths = b;
+    CHECK(validate(s).empty());
+    std::vector<double> peaks_at_speech;
+    for (const BreathEvent& e : b) {
+        INFO("breath " << e.start_s << " " << e.peak_s << " " << e.end_s);
+        // No inhale happens while speaking.
+        for (const auto& [from, to] : units) CHECK((e.peak_s <= from + 1e-9 || e.start_s >= to - 1e-9));
+        for (const auto& [from, to] : units)
+            if (std::abs(e.peak_s - from) < 1e-9) peaks_at_speech.push_back(from);
+    }
+    CHECK(peaks_at_speech == std::vector<double>{0.8, 3.5, 10.0});
+    for (const BreathEvent& e : b)
+        if (e.peak_s == 3.5) CHECK(e.start_s == Approx(3.5 - p.breath_inhale_s).margin(0.11));  // the pause is 0.5 s
+    // After the last phrase (14 s) the lungs empty at the resting pace and resting breaths follow, at
+    // about the resting rate.
+    const auto resting = std::count_if(b.begin(), b.end(), [](const BreathEvent& e) { return e.start_s >= 14.0; });
+    CHECK(resting == 3);  // 16 s of silence / 5 s, whole cycles
+    // The exhale after an inhale at a pause runs through the phrase to the next inhale.
+    for (std::size_t i = 0; i + 1 < b.size(); ++i)
+        if (b[i].peak_s == 3.5) CHECK(b[i].end_s == Approx(b[i + 1].start_s));
+
+    // Without locking no events: the base layer keeps its steady sine.
+    p.breath_at_pauses = false;
+    CHECK(schedule_breaths(a, p).empty());
+    p.breath_at_pauses = true;
+    p.breaths_per_min = 0.0;
+    CHECK(schedule_breaths(a, p).empty());
+
+    // The schedule file carries them exactly; a file without "breaths" reads as none.
+    s.breaths = b;
+    const Schedule back = schedule_from_json(schedule_to_json(s), "s.json");
+    REQUIRE(back.breaths.size() == b.size());
+    for (std::size_t i = 0; i < b.size(); ++i) {
+        CHECK(back.breaths[i].start_s == b[i].start_s);
+        CHECK(back.breaths[i].peak_s == b[i].peak_s);
+        CHECK(back.breaths[i].end_s == b[i].end_s);
+    }
+    auto old = nlohmann::json::parse(schedule_to_json(s));
+    old.erase("breaths");
+    CHECK(schedule_from_json(old.dump(), "old.json").breaths.empty());
+    // A malformed breath is refused.
+    s.breaths.push_back({29.0, 28.0, 29.5});
+    CHECK_FALSE(validate(s).empty());
 }

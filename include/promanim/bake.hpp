@@ -1,7 +1,10 @@
 // Baker stage: samples the schedule onto integer frames and reduces keys without losing extrema.
 #pragma once
 
+#include <array>
 #include <cstddef>
+#include <string>
+#include <vector>
 
 #include "promanim/motion.hpp"
 #include "promanim/profile.hpp"
@@ -16,14 +19,32 @@ struct ReduceStats {
     std::size_t keys_after = 0;
 };
 
+// What the baker reads of the profile: the rate, the controllers it drives, each character set's mask
+// and how gaze turns the eyes. bake_params() is the one place it is taken from a Profile.
+struct BakeParams {
+    double fps = 30.0;                 // animation.fps (or --fps)
+    Controllers controllers;           // each role's channels and bounds (section 3)
+    struct SetMask {
+        std::vector<std::string> nodes;  // gestures.<set>.nodes; empty = every node the set's clips key
+        std::vector<std::string> clips;  // gestures.<set>.clips
+    };
+    std::array<SetMask, kCharacterSetCount> masks;  // at index_of(set)
+    struct Gaze {
+        glm::vec3 forward{0.0f, 0.0f, 1.0f};
+        std::vector<std::string> eyes;   // eye joints; empty = the look_* controllers
+        std::string head_node;           // takes each shift's head_follow share
+        double max_yaw_deg = 30.0, max_pitch_deg = 20.0;  // look_* morphs reach 1 at these
+    } gaze;
+};
+BakeParams bake_params(const Profile& profile);
+
 // One key per frame from 0 to ceil(duration * fps) for every channel a driven controller touches.
 // `base` is the layer under everything (make_base_layer); empty = the rest pose, as for non-humanoids.
-Tracks bake(const Schedule& schedule, const Rig& rig, const Profile& profile, double fps,
-            const BaseLayer& base = BaseLayer{});
+Tracks bake(const Schedule& schedule, const Rig& rig, const BakeParams& params, const BaseLayer& base = BaseLayer{});
 
 // Removes keys that linear interpolation (slerp for rotations) reproduces within the tolerance of the
 // channel type, never dropping the first or last key or a local extremum of any component, so peaks
 // survive (the paper's section 5.4 asks for reduction "without missing signal peaks").
-ReduceStats reduce_keys(Tracks& tracks, const BakeParams& params);
+ReduceStats reduce_keys(Tracks& tracks, const ReduceParams& params);
 
 }  // namespace promanim

@@ -6,6 +6,7 @@
 // convention, whatever the joints' local axes or the bind pose (T, A or relaxed).
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,10 @@ struct BaseWave {
     double amplitude_deg = 0.0;
     double rate_hz = 0.0;
     double phase = 0.0;
+    // A breathing wave: angle = bias + amplitude * (2 b - 1), b the schedule's lung volume (0 exhaled,
+    // 1 full; Schedule::breaths), so the inhales land where the scheduler put them. Without breaths in
+    // the schedule it follows the sine (exhaled at t = 0).
+    bool breath = false;
 };
 
 struct BaseJoint {
@@ -55,7 +60,9 @@ BaseLayer make_base_layer(const Rig& rig, const RigMap& map, const BaseParams& p
 // The built-in gesture library: layered clips (RigClip::layered) named "promanim:...", per character set.
 struct GestureLibrary {
     std::vector<RigClip> clips;
-    std::vector<std::string> head, body, arms, legs;  // clip names per set
+    std::array<std::vector<std::string>, kCharacterSetCount> names;  // clip names per set, at index_of(set)
+    std::vector<std::string>& of(CharacterSet set) { return names[index_of(set)]; }
+    const std::vector<std::string>& of(CharacterSet set) const { return names[index_of(set)]; }
     std::vector<std::string> notes;
 };
 
@@ -64,6 +71,13 @@ struct GestureLibrary {
 // and leg weight shifts, all relative to `base`. Empty for a rig that is not a humanoid.
 GestureLibrary make_gesture_library(const Rig& rig, const RigMap& map, const BaseLayer& base,
                                     const LibraryParams& params, const glm::vec3& forward);
+
+// Section 4.1 fallback for a rig that is not a humanoid: procedural head clips ("promanim:nod",
+// "promanim:tilt_left", "promanim:tilt_right", "promanim:turn_left", "promanim:turn_right") on
+// gestures.procedural_head.node, as the head set's library, when the profile names a node and lists no
+// head clips; empty otherwise. Their axes are the character's (`forward`, Y up), whatever the joint's
+// own orientation. Like the library, new clips: the rig and the parameters are not edited.
+GestureLibrary make_procedural_head(const Rig& rig, const GestureParams& gestures, const glm::vec3& forward);
 
 // The gesture parameters the scheduler runs with: each set's clip list after its `library` choice
 // (auto: the library's clips when the set lists no usable clip of the rig; mix: both; only: the

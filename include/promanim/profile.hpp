@@ -12,6 +12,7 @@
 
 #include "promanim/analysis.hpp"
 #include "promanim/audio.hpp"
+#include "promanim/character_set.hpp"
 #include "promanim/rig.hpp"
 
 namespace promanim {
@@ -122,6 +123,9 @@ struct GestureParams {
     bool emotion = true;              // activation scales amplitude and frequency (beyond the paper)
     double emotion_amplitude_min = 0.8, emotion_amplitude_max = 1.2;  // at activation -1 / +1; [0, 2]
     double emotion_frequency_min = 0.6, emotion_frequency_max = 1.0;  // [0, 1]
+
+    ClipSetParams& operator[](CharacterSet set) { return this->*info(set).params; }
+    const ClipSetParams& operator[](CharacterSet set) const { return this->*info(set).params; }
 };
 
 // The base layer under every gesture of a humanoid (src/motion/base_layer.cpp): a relaxed standing
@@ -137,6 +141,10 @@ struct BaseParams {
     double breaths_per_min = 12.0;    // [0, 40] /min; 0 = no breathing
     double breath_chest_deg = 1.2;    // chest and spine pitch at full inhale; [0, 10] deg
     double breath_shoulder_deg = 1.5; // shoulders rise at full inhale; [0, 10] deg
+    // Speakers inhale in the pauses of their speech and exhale through the phrase (docs/scheduler.md):
+    bool breath_at_pauses = true;     // inhale at the pauses of the speech; false = a steady rhythm
+    double breath_pause_s = 0.3;      // a pause between tone units at least this long takes an inhale; [0.1, 5] s
+    double breath_inhale_s = 0.6;     // an inhale at a pause lasts at most this, ending as speech resumes; [0.2, 3] s
     double sway_period_s = 11.0;      // slow sway and weight shift of the upper body; [2, 60] s
     double sway_deg = 1.0;            // [0, 10] deg
 };
@@ -234,7 +242,8 @@ struct BlinkParams {
     BlinkInterval interval = BlinkInterval::IType;
 };
 
-struct BakeParams {
+// Key reduction after the bake (the profile's "bake" section).
+struct ReduceParams {
     double rotation_tolerance_deg = 0.05;   // largest angle a dropped key may cost; [0, 10] deg
     double translation_tolerance = 0.0002;  // largest distance, rig units; [0, 1]
     double weight_tolerance = 0.002;        // largest morph weight error; [0, 0.5]
@@ -253,7 +262,7 @@ struct Profile {
     BrowParams brows;
     MouthParams mouth;
     GazeParams gaze;
-    BakeParams bake;
+    ReduceParams bake;
 };
 
 // Parses and range-checks a profile. `source_name` (usually the file path) prefixes every message.

@@ -25,7 +25,7 @@ struct BlinkEvent {
 // Clip time tau = (t - start_s) * speed; the stroke is at clip time stroke_clip_s, i.e. at
 // start_s + stroke_clip_s / speed = stroke_s.
 struct ClipEvent {
-    std::string set;            // "head", "body", "arms", "legs"
+    CharacterSet set = CharacterSet::head;
     std::string clip;           // the rig's clip name
     double start_s = 0.0;
     double stroke_s = 0.0;
@@ -77,6 +77,14 @@ struct GazeShift {
     double head_follow = 0.0;  // share of the eye rotation the head joins in with
 };
 
+// One breath of the base layer: the lungs fill from start_s to peak_s and empty to end_s. At pauses of
+// the speech the inhale ends as speech resumes and the exhale runs through the phrase.
+struct BreathEvent {
+    double start_s = 0.0;
+    double peak_s = 0.0;
+    double end_s = 0.0;
+};
+
 struct Schedule {
     double duration_s = 0.0;
     Contour jaw_open;                // controller value 0..1 over time (section 5.4)
@@ -85,6 +93,7 @@ struct Schedule {
     std::vector<BrowEvent> brows;
     std::vector<MouthEvent> mouth;
     std::vector<GazeShift> gaze;     // sorted by start
+    std::vector<BreathEvent> breaths;  // sorted, non-overlapping; empty = the base layer's steady rhythm
 };
 
 // Section 5.4: jaw openness from the RMS envelope, gated against the file's own level, smoothed
@@ -106,14 +115,14 @@ std::string rhubarb_tsv(const std::vector<MouthCue>& cues, double duration_s);
 // schedule_lipsync's jaw alone.
 Contour schedule_jaw(const SpeechAnalysis& analysis, const LipSyncParams& params);
 
+// Breathing (beyond the paper): inhales at the speech's pauses (gaps between tone units of at least
+// base.breath_pause_s, at most one per half breath period), resting breaths at base.breaths_per_min in
+// long silences. Empty when the base, its breathing or base.breath_at_pauses is off (the base layer
+// then breathes at its steady sine).
+std::vector<BreathEvent> schedule_breaths(const SpeechAnalysis& analysis, const BaseParams& params);
+
 // Section 5.2: spontaneous blinks over [0, duration_s) with the chosen inter-blink interval model.
 std::vector<BlinkEvent> schedule_blinks(double duration_s, const BlinkParams& params, std::uint64_t seed);
-
-// Section 4.1 fallback: appends procedural head clips ("promanim:nod", "promanim:tilt_left",
-// "promanim:tilt_right", "promanim:turn_left", "promanim:turn_right") on params.node to `rig` and lists
-// them in `gestures.head.clips`, when the profile names a node and gives no head clips. Their axes are
-// the character's (gaze.forward, Y up), whatever the joint's own orientation. Returns whether it did.
-bool add_procedural_head(Rig& rig, GestureParams& gestures, const glm::vec3& forward);
 
 // Section 4: clips of every character set on the vowels that call for them.
 std::vector<ClipEvent> schedule_gestures(const SpeechAnalysis& analysis, const Rig& rig, const GestureParams& params,
@@ -132,8 +141,29 @@ glm::quat gaze_rotation(double yaw_deg, double pitch_deg, glm::vec3 forward);
 // The viseme (aa, E, I, O, U) a vowel's formants call for, or "" when they are unknown.
 std::string vowel_viseme(const Vowel& vowel);
 
+// What the scheduler reads of the profile: each behaviour's parameters and which face roles the profile
+// drives (a behaviour nothing would show is not scheduled). scheduler_params() is the one place it is
+// taken from a Profile.
+struct SchedulerParams {
+    LipSyncParams lipsync;
+    BlinkParams blinks;
+    GestureParams gestures;
+    BrowParams brows;
+    MouthParams mouth;
+    GazeParams gaze;
+    BaseParams base;   // its breathing keys
+    struct Shows {
+        bool jaw = false, blinks = false, brow_raise = false, brow_frown = false, mouth_shape = false;
+        bool vowel_visemes = false;  // all five of viseme_aa, E, I, O, U
+        bool viseme_PP = false, viseme_FF = false, viseme_SS = false, viseme_nn = false;
+        bool look_morphs = false;    // any of look_up, look_down, look_left, look_right
+    } shows;
+};
+SchedulerParams scheduler_params(const Profile& profile);
+
 // Every behaviour the profile enables and the rig can show. `seed` is the run's seed.
-Schedule schedule_behaviour(const SpeechAnalysis& analysis, const Rig& rig, const Profile& profile, std::uint64_t seed);
+Schedule schedule_behaviour(const SpeechAnalysis& analysis, const Rig& rig, const SchedulerParams& params,
+                            std::uint64_t seed);
 
 // Invariant check (ozz's Validate()): returns one line per violation, empty when the schedule is sound.
 std::vector<std::string> validate(const Schedule& schedule);

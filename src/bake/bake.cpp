@@ -209,7 +209,7 @@ glm::quat scale_rotation(const glm::quat& delta, double weight) {
     return glm::angleAxis(static_cast<float>(angle * weight), glm::axis(d));
 }
 
-std::vector<int> mask_of(const ClipSetParams& set, const Rig& rig) {
+std::vector<int> mask_of(const BakeParams::SetMask& set, const Rig& rig) {
     std::set<int> nodes;
     if (!set.nodes.empty()) {
         for (const std::string& n : set.nodes)
@@ -224,7 +224,23 @@ std::vector<int> mask_of(const ClipSetParams& set, const Rig& rig) {
 
 // The base layer goes in first: every other layer composes onto it. A procedural base is the static
 // standing pose times its waves per frame; an idle clip loops from t = 0.
-void bake_base(ChannelSet& channels, const Rig& rig, const BaseLayer& base, double fps) {
+// Lung volume 0 (exhaled) .. 1 (full) at each frame from the schedule's breaths.
+std::vector<double> lung_volume(const std::vector<BreathEvent>& breaths, std::int32_t frames, double fps) {
+    std::vector<double> out(static_cast<std::size_t>(frames), 0.0);
+    for (const BreathEvent& b : breaths) {
+        const auto first = std::max<std::int32_t>(0, static_cast<std::int32_t>(std::ceil(b.start_s * fps - 1e-9)));
+        const auto last = std::min<std::int32_t>(frames - 1, static_cast<std::int32_t>(std::floor(b.end_s * fps + 1e-9)));
+        for (std::int32_t f = first; f <= last; ++f) {
+            const double t = f / fps;
+            out[static_cast<std::size_t>(f)] = t <= b.peak_s ? smoothstep((t - b.start_s) / (b.peak_s - b.start_s))
+                                                             : 1.0 - smoothstep((t - b.peak_s) / (b.end_s - b.peak_s));
+        }
+    }
+    return out;
+}
+
+void bake_base(ChannelSet& channels, const Rig& rig, const BaseLayer& base, const std::vector<BreathEvent>& breaths,
+               double fps) {
     const std::int32_t frames = channels.frames();
     if (base.idle_clip >= 0) {
         const RigClip& clip = rig.clips[static_cast<std::size_t>(base.idle_clip)];
@@ -244,6 +260,7 @@ void bake_base(ChannelSet& channels, const Rig& rig, const BaseLayer& base, doub
         }
         return;
     }
+    const std::vector<double> lungs = breaths.empty() ? std::vector<double>{} : lung_volume(breaths, frames, fps);
     for (const BaseJoint& j : base.joints) {
         std::vector<glm::quat>& r = channels.rotation(j.node);
         if (j.waves.empty()) {
@@ -255,7 +272,9 @@ void bake_base(ChannelSet& channels, const Rig& rig, const BaseLayer& base, doub
             const double t = f / fps;
             glm::quat q = j.pose;
             for (const BaseWave& w : j.waves) {
-                const double deg = w.bias_deg + w.amplitude_deg * std::sin(kTwoPi * w.rate_hz * t + w.phase);
+                const double deg = w.breath && !lungs.empty()
+                                       ? w.bias_deg + w.amplitude_deg * (2.0 * lungs[static_cast<std::size_t>(f)] - 1.0)
+                                       : w.bias_deg + w.amplitude_deg * std::sin(kTwoPi * w.rate_hz * t + w.phase);
                 q = q * glm::angleAxis(static_cast<float>(glm::radians(deg)), w.axis);
             }
             r[static_cast<std::size_t>(f)] = q;
@@ -359,7 +378,7 @@ double bump(double t, double start, double peak, double release, double end) {
     return smoothstep((end - t) / (end - release));
 }
 
-void bake_gaze(ChannelSet& channels, const Rig& rig, const Profile& profile, const std::vector<GazeShift>& gaze,
+void bake_gaze(ChannelSet& channels, const Rig& rig, const BakeParams& params, const std::vector<GazeShift>& gaze,
                double fps) {
     if (gaze.empty()) return;
     const std::int32_t frames = channels.frames();
@@ -383,7 +402,7 @@ void bake_gaze(ChannelSet& channels, const Rig& rig, const Profile& profile, con
         pitch[static_cast<std::size_t>(f)] = from_pitch + (s.pitch_deg - from_pitch) * u;
         follow[static_cast<std::size_t>(f)] = from_follow + (s.head_follow - from_follow) * u;
     }
-    const GazeParams& p = profile.gaze;
+    const BakeParams::Gaze& p = params.gaze;
     auto local_delta = [&](int node, double y, double pi) {
         // A world-frame turn expressed in the node's local frame (rest pose).
         const glm::quat world_rest = glm::quat_cast(rig.rest_world_matrix(node));
@@ -400,7 +419,7 @@ void bake_gaze(ChannelSet& channels, const Rig& rig, const Profile& profile, con
         }
     }
     if (p.eyes.empty()) {
-        const Controllers& c = profile.controllers;
+        const Controllers& c = params.controllers;
         const double my = std::max(p.max_yaw_deg, 1e-6), mp = std::max(p.max_pitch_deg, 1e-6);
         drive(channels, rig, c.look_left, 0, frames - 1, [&](std::int32_t f) { return std::clamp(yaw[f] / my, 0.0, 1.0); });
         drive(channels, rig, c.look_right, 0, frames - 1, [&](std::int32_t f) { return std::clamp(-yaw[f] / my, 0.0, 1.0); });
@@ -424,29 +443,42 @@ const ControllerList* shape_controllers(const Controllers& c, const std::string&
 
 }  // namespace
 
-Tracks bake(const Schedule& schedule, const Rig& rig, const Profile& profile, double fps, const BaseLayer& base) {
+BakeParams bake_params(const Profile& profile) {
+    BakeParams out;
+    out.fps = profile.animation.fps;
+    out.controllers = profile.controllers;
+    for (const CharacterSetInfo& set : character_sets()) {
+        const ClipSetParams& p = profile.gestures[set.set];
+        out.masks[index_of(set.set)] = {p.nodes, p.clips};
+    }
+    out.gaze.forward = profile.gaze.forward;
+    out.gaze.eyes = profile.gaze.eyes;
+    out.gaze.head_node = profile.gaze.head_node;
+    out.gaze.max_yaw_deg = profile.gaze.max_yaw_deg;
+    out.gaze.max_pitch_deg = profile.gaze.max_pitch_deg;
+    return out;
+}
+
+Tracks bake(const Schedule& schedule, const Rig& rig, const BakeParams& params, const BaseLayer& base) {
+    const double fps = params.fps;
     // Frame f is at f / fps seconds; the last frame is the first at or after the end of the audio,
     // so the animation covers all of it (the epsilon keeps an exact multiple from adding a frame).
     const auto last = static_cast<std::int32_t>(std::ceil(schedule.duration_s * fps - 1e-9));
     const std::int32_t frames = std::max<std::int32_t>(last, 1) + 1;
     auto time_of = [fps](std::int32_t f) { return static_cast<double>(f) / fps; };
     ChannelSet channels(rig, frames);
-    const Controllers& c = profile.controllers;
-    bake_base(channels, rig, base, fps);
+    const Controllers& c = params.controllers;
+    bake_base(channels, rig, base, schedule.breaths, fps);
 
     // Character sets, each within its mask; sets compose in a fixed order.
-    const std::pair<const char*, const ClipSetParams*> sets[] = {{"body", &profile.gestures.body},
-                                                                 {"legs", &profile.gestures.legs},
-                                                                 {"arms", &profile.gestures.arms},
-                                                                 {"head", &profile.gestures.head}};
-    for (const auto& [name, set] : sets) {
+    for (const CharacterSet set : {CharacterSet::body, CharacterSet::legs, CharacterSet::arms, CharacterSet::head}) {
         std::vector<const ClipEvent*> events;
         for (const ClipEvent& e : schedule.clips)
-            if (e.set == name && rig.find_clip(e.clip) >= 0) events.push_back(&e);
-        bake_clip_set(channels, rig, events, mask_of(*set, rig), base, fps);
+            if (e.set == set && rig.find_clip(e.clip) >= 0) events.push_back(&e);
+        bake_clip_set(channels, rig, events, mask_of(params.masks[index_of(set)], rig), base, fps);
     }
 
-    bake_gaze(channels, rig, profile, schedule.gaze, fps);
+    bake_gaze(channels, rig, params, schedule.gaze, fps);
 
     if (!schedule.jaw_open.values.empty())
         drive(channels, rig, c.jaw, 0, frames - 1,

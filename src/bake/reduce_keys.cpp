@@ -99,7 +99,7 @@ private:
     std::size_t c_;
 };
 
-double tolerance_for(const Track& track, const BakeParams& p) {
+double tolerance_for(const Track& track, const ReduceParams& p) {
     switch (track.path) {
     case TrackPath::Rotation: return p.rotation_tolerance_deg;
     case TrackPath::Translation:
@@ -111,7 +111,7 @@ double tolerance_for(const Track& track, const BakeParams& p) {
 
 }  // namespace
 
-ReduceStats reduce_keys(Tracks& tracks, const BakeParams& params) {
+ReduceStats reduce_keys(Tracks& tracks, const ReduceParams& params) {
     ReduceStats stats;
     for (Track& track : tracks.tracks) {
         stats.keys_before += track.frames.size();

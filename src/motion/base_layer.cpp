@@ -94,8 +94,9 @@ void hang_arm(Pose& pose, const RigMap& map, const Frame& fr, const BaseParams& 
 
 // A wave about a world axis, expressed in the node's posed local frame.
 BaseWave wave(const Pose& pose, int node, const glm::vec3& world_axis, double bias, double amplitude, double rate_hz,
-              double phase) {
+              double phase, bool breath = false) {
     BaseWave w;
+    w.breath = breath;
     w.axis = glm::normalize(glm::inverse(pose.world_rotation(node)) * world_axis);
     w.bias_deg = bias;
     w.amplitude_deg = amplitude;
@@ -141,18 +142,19 @@ BaseLayer make_base_layer(const Rig& rig, const RigMap& map, const BaseParams& p
     const int counter = neck >= 0 ? neck : head;  // keeps the head level against what the torso does
     if (breath_hz > 0.0) {
         // Breathing: the torso leans back a little on the inhale (a turn about -left lifts the face), the
-        // shoulders rise; exhaled at t = 0 (bias - amplitude * cos).
+        // shoulders rise; timed by the schedule's breaths (inhales at pauses), else exhaled at t = 0
+        // (bias - amplitude * cos).
         const double torso_deg = params.breath_chest_deg;
         const std::pair<int, double> parts[] = {{spine, chest >= 0 ? 0.4 : 1.0}, {chest, spine >= 0 ? 0.6 : 1.0}};
         double total = 0.0;
         for (const auto& [node, share] : parts) {
             if (node < 0 || torso_deg <= 0.0) continue;
             const double a = 0.5 * torso_deg * share;
-            waves[node].push_back(wave(pose, node, -fr.left, a, a, breath_hz, -0.5 * kPi));
+            waves[node].push_back(wave(pose, node, -fr.left, a, a, breath_hz, -0.5 * kPi, true));
             total += 2.0 * a;
         }
         if (total > 0.0 && counter >= 0)
-            waves[counter].push_back(wave(pose, counter, fr.left, 0.5 * total, 0.5 * total, breath_hz, -0.5 * kPi));
+            waves[counter].push_back(wave(pose, counter, fr.left, 0.5 * total, 0.5 * total, breath_hz, -0.5 * kPi, true));
         for (const auto& [shoulder, upper] : {std::pair{Role::ShoulderL, Role::UpperArmL}, {Role::ShoulderR, Role::UpperArmR}}) {
             const int s = map.node(shoulder), u = map.node(upper);
             if (s < 0 || u < 0 || params.breath_shoulder_deg <= 0.0) continue;
@@ -160,7 +162,7 @@ BaseLayer make_base_layer(const Rig& rig, const RigMap& map, const BaseParams& p
             const glm::vec3 axis = glm::cross(along, fr.up);  // turning `along` towards up: the shoulder rises
             if (glm::length(axis) < 1e-6f) continue;
             const double a = 0.5 * params.breath_shoulder_deg;
-            waves[s].push_back(wave(pose, s, glm::normalize(axis), a, a, breath_hz, -0.5 * kPi));
+            waves[s].push_back(wave(pose, s, glm::normalize(axis), a, a, breath_hz, -0.5 * kPi, true));
         }
     }
     if (params.sway_deg > 0.0) {

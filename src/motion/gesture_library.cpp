@@ -114,7 +114,7 @@ void add_head(GestureLibrary& lib, const Rig& rig, const RigMap& map, const Pose
             if (neck >= 0) pose.turn(neck, turn_deg(a * (1.0 - head_share), m.axis));
             pose.turn(head, turn_deg(a * head_share, m.axis));
         }));
-        lib.head.push_back(m.name);
+        lib.of(CharacterSet::head).push_back(m.name);
     }
 }
 
@@ -182,7 +182,7 @@ void add_arms(GestureLibrary& lib, const Rig& rig, const RigMap& map, const Pose
                                          beat_arm(pose, left, fr, p, widen_l, u);
                                          beat_arm(pose, right, fr, p, widen_r, u);
                                      }));
-    lib.arms.insert(lib.arms.end(), {"promanim:beat_left", "promanim:beat_right", "promanim:beat_both"});
+    lib.of(CharacterSet::arms).insert(lib.of(CharacterSet::arms).end(), {"promanim:beat_left", "promanim:beat_right", "promanim:beat_both"});
 }
 
 // Into a posture by 25 %, held to 70 %, back by the end; the stroke is when the new posture is reached.
@@ -208,7 +208,7 @@ void add_body(GestureLibrary& lib, const Rig& rig, const RigMap& map, const Pose
         lib.clips.push_back(layered_clip(m.name, rig, base, nodes, p.posture_duration_s, 0.25, 20, [&](Pose& pose, double u) {
             for (int n : nodes) pose.turn(n, turn_deg(m.degrees * share * posture(u), m.axis));
         }));
-        lib.body.push_back(m.name);
+        lib.of(CharacterSet::body).push_back(m.name);
     }
 }
 
@@ -235,7 +235,7 @@ void add_legs(GestureLibrary& lib, const Rig& rig, const RigMap& map, const Pose
             pose.turn(lower, turn_deg(-k, hinge));
             if (foot >= 0) pose.turn(foot, turn_deg(0.5 * k, hinge));
         }));
-        lib.legs.push_back(s.name);
+        lib.of(CharacterSet::legs).push_back(s.name);
     }
 }
 
@@ -262,9 +262,9 @@ GestureLibrary make_gesture_library(const Rig& rig, const RigMap& map, const Bas
 
 GestureParams with_library(const GestureParams& gestures, const GestureLibrary& library, const Rig& rig) {
     GestureParams out = gestures;
-    const std::pair<ClipSetParams*, const std::vector<std::string>*> sets[] = {
-        {&out.head, &library.head}, {&out.body, &library.body}, {&out.arms, &library.arms}, {&out.legs, &library.legs}};
-    for (auto [set, names] : sets) {
+    for (const CharacterSetInfo& info : character_sets()) {
+        ClipSetParams* set = &out[info.set];
+        const std::vector<std::string>* names = &library.of(info.set);
         if (names->empty()) continue;
         const bool has_rig_clips = std::any_of(set->clips.begin(), set->clips.end(),
                                                [&](const std::string& c) { return usable(rig, c); });

@@ -62,16 +62,16 @@ std::vector<std::string> unmet_behaviours(const Profile& p, const Rig& rig) {
     if (p.gaze.enabled && p.gaze.eyes.empty() && !driven(c.look_left) && !driven(c.look_right) && !driven(c.look_up) &&
         !driven(c.look_down))
         out.push_back("no gaze: gaze.eyes is empty and controllers.look_* are null");
-    const std::pair<const char*, const ClipSetParams*> sets[] = {
-        {"head", &p.gestures.head}, {"body", &p.gestures.body}, {"arms", &p.gestures.arms}, {"legs", &p.gestures.legs}};
-    for (const auto& [name, set] : sets) {
+    for (const CharacterSetInfo& info : character_sets()) {
+        const ClipSetParams* set = &(p.gestures.*info.params);
+        const std::string name = info.name;
         if (!set->enabled) continue;
         const bool procedural = set == &p.gestures.head && !p.gestures.procedural_head.node.empty();
-        if (set->clips.empty() && !procedural) out.push_back(std::string("no ") + name + " gestures: gestures." + name + ".clips is empty");
+        if (set->clips.empty() && !procedural) out.push_back("no " + name + " gestures: gestures." + name + ".clips is empty");
         for (const std::string& clip : set->clips) {
             const int i = rig.find_clip(clip);
             if (i >= 0 && rig.clips[static_cast<std::size_t>(i)].unavailable_reason)
-                out.push_back("gestures." + std::string(name) + ": clip \"" + clip + "\" is skipped: " +
+                out.push_back("gestures." + name + ": clip \"" + clip + "\" is skipped: " +
                               *rig.clips[static_cast<std::size_t>(i)].unavailable_reason);
         }
     }
@@ -89,18 +89,23 @@ struct Scene {
 };
 
 Scene make_scene(const RigDocument& doc, const Profile& profile) {
-    Scene scene{doc.rig(), profile, {}, {}};
-    const RigMap map = map_rig(doc.rig(), read_vrm_info(doc));
-    scene.base = make_base_layer(doc.rig(), map, profile.base, profile.gaze.forward);
-    GestureLibrary library = make_gesture_library(doc.rig(), map, scene.base, profile.gestures.library, profile.gaze.forward);
+    const Rig& source = doc.rig();
+    const RigMap map = map_rig(source, read_vrm_info(doc));
+    Scene scene{source, profile, make_base_layer(source, map, profile.base, profile.gaze.forward), {}};
+    const GestureLibrary library = make_gesture_library(source, map, scene.base, profile.gestures.library, profile.gaze.forward);
+    scene.profile.gestures = with_library(profile.gestures, library, source);
+    // Procedural head clips on a named joint, for a rig that is not a humanoid and has no head clips.
+    const GestureLibrary head = make_procedural_head(source, scene.profile.gestures, profile.gaze.forward);
+    scene.profile.gestures = with_library(scene.profile.gestures, head, source);
     scene.warnings = scene.base.notes;
     scene.warnings.insert(scene.warnings.end(), library.notes.begin(), library.notes.end());
-    for (RigClip& clip : library.clips) scene.rig.clips.push_back(std::move(clip));
-    scene.profile.gestures = with_library(profile.gestures, library, scene.rig);
-    // Procedural head clips on a named joint, for a rig that is not a humanoid and has no head clips.
-    if (add_procedural_head(scene.rig, scene.profile.gestures, profile.gaze.forward))
+    if (!head.clips.empty())
         scene.warnings.push_back("no head clips: procedural nods, tilts and turns on \"" +
                                  profile.gestures.procedural_head.node + "\" stand in");
+    // The one working copy of the rig view: the generated clips beside the rig's own, so the scheduler
+    // and the baker find them by name. The written file is the untouched source document.
+    for (const GestureLibrary* generated : {&library, &head})
+        scene.rig.clips.insert(scene.rig.clips.end(), generated->clips.begin(), generated->clips.end());
     return scene;
 }
 
@@ -138,7 +143,7 @@ void bake_and_write(const Schedule& schedule, const RigDocument& rig, const Scen
     check_invariants(validate(schedule), "the schedule");
     report.blinks = schedule.blinks.size();
     report.clips = schedule.clips.size();
-    Tracks tracks = bake(schedule, scene.rig, profile, profile.animation.fps, scene.base);
+    Tracks tracks = bake(schedule, scene.rig, bake_params(profile), scene.base);
     check_invariants(validate(tracks), "the baked tracks");
     const ReduceStats reduced = reduce_keys(tracks, profile.bake);
     check_invariants(validate(tracks), "the reduced tracks");
@@ -205,7 +210,7 @@ RunReport run_pipeline(const RunRequest& request) {
     for (const std::string& w : analysis.warnings) report.warnings.push_back(w);
     clock.lap("analyse");
 
-    const Schedule schedule = schedule_behaviour(analysis, scene.rig, scene.profile, profile.animation.seed);
+    const Schedule schedule = schedule_behaviour(analysis, scene.rig, scheduler_params(scene.profile), profile.animation.seed);
     clock.lap("schedule");
 
     bake_and_write(schedule, rig, scene, request.output, request.gltf_buffers, request.choices, report, clock);

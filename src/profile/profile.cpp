@@ -453,25 +453,24 @@ std::vector<KeySpec> make_schema() {
         "spine and chest lean back by this much at full inhale");
     num("base.breath_shoulder_deg", [](Profile& p) -> double& { return p.base.breath_shoulder_deg; }, "deg", 0, 10,
         "shoulders rise by this much at full inhale");
+    boolean("base.breath_at_pauses", [](Profile& p) -> bool& { return p.base.breath_at_pauses; },
+            "inhale in the pauses of the speech, just before the next phrase, and exhale through it (false = a "
+            "steady rhythm at breaths_per_min)");
+    num("base.breath_pause_s", [](Profile& p) -> double& { return p.base.breath_pause_s; }, "s", 0.1, 5,
+        "a pause between tone units at least this long takes an inhale (at most one per half breath period)");
+    num("base.breath_inhale_s", [](Profile& p) -> double& { return p.base.breath_inhale_s; }, "s", 0.2, 3,
+        "an inhale at a pause lasts at most this long, ending as the speech resumes");
     num("base.sway_period_s", [](Profile& p) -> double& { return p.base.sway_period_s; }, "s", 2, 60,
         "period of the slow sway and weight shift of the upper body");
     num("base.sway_deg", [](Profile& p) -> double& { return p.base.sway_deg; }, "deg", 0, 10,
         "amplitude of the sway (side to side; a slower turn at 0.7 of it)");
 
-    struct SetInfo {
-        const char* name;
-        ClipSetParams GestureParams::*member;
-        const char* what;
-    };
-    for (const SetInfo& set : {SetInfo{"head", &GestureParams::head, "head (upper gesture space, section 4.1)"},
-                               SetInfo{"body", &GestureParams::body, "body posture and weight shifts (centre, 4.2)"},
-                               SetInfo{"arms", &GestureParams::arms, "beat gestures and non-gestures (left/right, 4.3)"},
-                               SetInfo{"legs", &GestureParams::legs, "leg and foot shifts (lower, 4.4)"}}) {
+    for (const CharacterSetInfo& set : character_sets()) {
         const std::string base = std::string("gestures.") + set.name + ".";
-        auto m = set.member;
-        auto field = [m](Profile& p) -> ClipSetParams& { return p.gestures.*m; };
+        const CharacterSet which = set.set;
+        auto field = [which](Profile& p) -> ClipSetParams& { return p.gestures[which]; };
         boolean(base + "enabled", [field](Profile& p) -> bool& { return field(p).enabled; },
-                std::string("schedule the ") + set.what + " set");
+                std::string("schedule the ") + set.description + " set");
         s.push_back({base + "library", Type::Choice, "", 0, 0, {"auto", "mix", "only", "off"},
                      "clips of the built-in gesture library (humanoids): auto = when the set lists no clip of the "
                      "rig, mix = together with the rig's clips, only = instead of them, off = never",
@@ -553,14 +552,15 @@ std::vector<KeySpec> make_schema() {
                  "head scratch during a nod, section 4.3)",
                  [](const Profile& p) {
                      json out = json::array();
-                     for (const auto& [head, arms] : p.gestures.exclusions) out.push_back(json{{"head", head}, {"arms", arms}});
+                     for (const auto& [head, arms] : p.gestures.exclusions) out.push_back(json{{to_string(CharacterSet::head), head}, {to_string(CharacterSet::arms), arms}});
                      return out;
                  },
                  [](Profile& p, const JsonValue& v) {
                      p.gestures.exclusions.clear();
                      for (const JsonValue& item : v.array()) {
                          JsonObject obj = item.object();
-                         p.gestures.exclusions.emplace_back(obj.string("head"), obj.string("arms"));
+                         p.gestures.exclusions.emplace_back(obj.string(to_string(CharacterSet::head)),
+                                                            obj.string(to_string(CharacterSet::arms)));
                          obj.finish();
                      }
                  }});
@@ -832,12 +832,9 @@ void check_profile_against_rig(const Profile& profile, const Rig& rig) {
                 need_node(c.target, c.json_path + ".node");
         }
     }
-    const std::pair<const char*, const ClipSetParams*> sets[] = {{"head", &profile.gestures.head},
-                                                                 {"body", &profile.gestures.body},
-                                                                 {"arms", &profile.gestures.arms},
-                                                                 {"legs", &profile.gestures.legs}};
-    for (const auto& [name, set] : sets) {
-        const std::string base = std::string("gestures.") + name;
+    for (const CharacterSetInfo& info : character_sets()) {
+        const ClipSetParams* set = &(profile.gestures.*info.params);
+        const std::string base = std::string("gestures.") + info.name;
         for (std::size_t i = 0; i < set->clips.size(); ++i)
             need_clip(set->clips[i], base + ".clips[" + std::to_string(i) + "]");
         for (std::size_t i = 0; i < set->nodes.size(); ++i)
@@ -845,8 +842,10 @@ void check_profile_against_rig(const Profile& profile, const Rig& rig) {
         for (const auto& [clip, t] : set->strokes) need_clip(clip, base + ".strokes." + clip);
     }
     for (std::size_t i = 0; i < profile.gestures.exclusions.size(); ++i) {
-        need_clip(profile.gestures.exclusions[i].first, "gestures.exclusions[" + std::to_string(i) + "].head");
-        need_clip(profile.gestures.exclusions[i].second, "gestures.exclusions[" + std::to_string(i) + "].arms");
+        need_clip(profile.gestures.exclusions[i].first,
+                  "gestures.exclusions[" + std::to_string(i) + "]." + to_string(CharacterSet::head));
+        need_clip(profile.gestures.exclusions[i].second,
+                  "gestures.exclusions[" + std::to_string(i) + "]." + to_string(CharacterSet::arms));
     }
     for (std::size_t i = 0; i < profile.gaze.eyes.size(); ++i)
         need_node(profile.gaze.eyes[i], "gaze.eyes[" + std::to_string(i) + "]");

@@ -256,12 +256,13 @@ std::string render_report(const Audio& audio, const SpeechAnalysis& a, const Sch
     }
 
     // Character sets: each clip from start to end, opacity by weight, a tick at its stroke.
-    for (const char* set : {"head", "body", "arms", "legs"}) {
+    for (const CharacterSetInfo& set_info : character_sets()) {
+        const char* set = set_info.name;
         const Lane lane = svg.lane(set, 28, std::string(set) + " gesture clips (section 4); the tick is the stroke");
         for (const ClipEvent& c : s.clips) {
-            if (c.set != set) continue;
+            if (c.set != set_info.set) continue;
             const double x0 = f.x(c.start_s), x1 = f.x(c.end_s);
-            std::string title = c.clip + " (" + c.set + "): " + span(c.start_s, c.end_s) + ", stroke " +
+            std::string title = c.clip + " (" + set + "): " + span(c.start_s, c.end_s) + ", stroke " +
                                 num(c.stroke_s, 3) + " s, speed " + num(c.speed, 2) + ", weight " + num(c.weight, 2);
             if (c.vowel >= 0) title += ", vowel " + std::to_string(c.vowel);
             svg.add(rect(x0, x1, lane.top + 3, lane.height - 6, "clip-mark",
@@ -348,10 +349,8 @@ std::string render_report(const Audio& audio, const SpeechAnalysis& a, const Sch
     Svg axis_svg(f);
     draw_axis(axis_svg, f, 18, height - 4);
 
-    std::size_t sets[4] = {0, 0, 0, 0};
-    for (const ClipEvent& c : s.clips)
-        for (std::size_t k = 0; k < 4; ++k)
-            if (c.set == std::array<const char*, 4>{"head", "body", "arms", "legs"}[k]) ++sets[k];
+    std::size_t sets[kCharacterSetCount] = {0, 0, 0, 0};
+    for (const ClipEvent& c : s.clips) ++sets[index_of(c.set)];
 
     std::string html;
     html.reserve(svg.body().size() + 8192);

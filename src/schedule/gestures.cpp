@@ -11,6 +11,7 @@
 #include <cctype>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <set>
 
 #include <glm/gtc/quaternion.hpp>
@@ -53,9 +54,12 @@ Side side_of_clip(const RigClip& clip, const Rig& rig) {
 }
 
 // The stroke: the profile's value, else the clip's extras.stroke_s, else its apex: the time at which
-// its rotation channels are, summed, furthest from where they started (where a nod is lowest, a wave
-// highest). The apex rather than the moment of fastest motion, so what lands on the vowel peak is the
-// extreme of the movement, which is also what a viewer (and the measurement of the output) sees.
+// the joints at the ends of the set's chains (the head, the hands) are, summed, turned furthest from
+// the rest pose relative to the chain's root (where a nod is lowest, a wave highest). A chain's
+// turn composes its joints (neck then head), so a shake split between the neck and the head peaks
+// where the head itself turns most, which is what a viewer sees and what the measurement of the output
+// finds; summing each joint's own angle could pick another swing. The apex rather than the moment of
+// fastest motion, so what lands on the vowel peak is the extreme of the movement.
 double stroke_of(const RigClip& clip, const ClipSetParams& set, const Rig& rig) {
     // Only the joints the set may move count (a head clip's apex is the head's, not the arms').
     std::set<int> mask;
@@ -72,14 +76,54 @@ double stroke_of(const RigClip& clip, const ClipSetParams& set, const Rig& rig) 
         const float* v = &ch.values[k * 4];
         return glm::quat(v[3], v[0], v[1], v[2]);
     };
+    std::map<int, const ClipChannel*> turning;  // node -> its rotation channel, within the mask
+    for (const ClipChannel& ch : clip.channels)
+        if (ch.path == TrackPath::Rotation && !ch.times.empty() && ch.values.size() >= 4 &&
+            (mask.empty() || mask.count(ch.node)))
+            turning.emplace(ch.node, &ch);
+    // Chains: from each turning joint with no turning descendant up to its highest turning ancestor;
+    // joints in between that the clip does not key hold their rest rotation.
+    std::set<int> above;
+    for (const auto& [node, ch] : turning)
+        for (int p = rig.nodes[static_cast<std::size_t>(node)].parent; p >= 0; p = rig.nodes[static_cast<std::size_t>(p)].parent)
+            if (turning.count(p)) above.insert(p);
+    std::vector<std::vector<int>> chains;  // each from the end joint up
+    for (const auto& [node, ch] : turning) {
+        if (above.count(node)) continue;
+        std::vector<int> chain{node}, pending;
+        for (int p = rig.nodes[static_cast<std::size_t>(node)].parent; p >= 0; p = rig.nodes[static_cast<std::size_t>(p)].parent) {
+            pending.push_back(p);
+            if (turning.count(p)) {
+                chain.insert(chain.end(), pending.begin(), pending.end());
+                pending.clear();
+            }
+        }
+        chains.push_back(std::move(chain));
+    }
+    auto chain_turn = [&](const std::vector<int>& chain, double t) {
+        glm::quat q(1.0f, 0.0f, 0.0f, 0.0f);
+        for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
+            const auto found = turning.find(*it);
+            q = q * (found != turning.end() ? sample(*found->second, t) : rig.nodes[static_cast<std::size_t>(*it)].rotation);
+        }
+        return q;
+    };
+    // From the rest pose, not the clip's first key: a rig's clip fades in from the base, where the head
+    // is as bound, so a shake whose first key is already turned one way peaks, for the viewer, at the
+    // swing furthest from the rest.
+    std::vector<glm::quat> start;
+    for (const auto& chain : chains) {
+        glm::quat q(1.0f, 0.0f, 0.0f, 0.0f);
+        for (auto it = chain.rbegin(); it != chain.rend(); ++it) q = q * rig.nodes[static_cast<std::size_t>(*it)].rotation;
+        start.push_back(q);
+    }
     for (int i = 0; i <= kSamples; ++i) {
         const double t = clip.duration_s * i / kSamples;
         double angle = 0.0;
-        for (const ClipChannel& ch : clip.channels)
-            if (ch.path == TrackPath::Rotation && !ch.times.empty() && (mask.empty() || mask.count(ch.node))) {
-                const glm::quat d = glm::inverse(sample(ch, 0.0)) * sample(ch, t);
-                angle += 2.0 * std::acos(std::min(1.0f, std::abs(d.w)));
-            }
+        for (std::size_t c = 0; c < chains.size(); ++c) {
+            const glm::quat d = glm::inverse(start[c]) * chain_turn(chains[c], t);
+            angle += 2.0 * std::acos(std::min(1.0f, std::abs(d.w)));
+        }
         if (angle > best_angle + 1e-9) {
             best_angle = angle;
             best_t = t;
@@ -106,7 +150,7 @@ struct Placer {
 
     // Places `clip` with its stroke on vowel `vi` after `free_from`, speeding it up if needed;
     // returns false when it cannot fit.
-    bool place(const char* set_name, const ClipSetParams& set, int clip_index, int vi, double free_from,
+    bool place(CharacterSet set_name, const ClipSetParams& set, int clip_index, int vi, double free_from,
                ClipEvent& out) const {
         const RigClip& clip = rig.clips[static_cast<std::size_t>(clip_index)];
         const Vowel& v = analysis.vowels[static_cast<std::size_t>(vi)];
@@ -166,7 +210,7 @@ void schedule_head(const Placer& placer, std::uint64_t seed, std::vector<ClipEve
     const ClipSetParams& set = placer.params.head;
     const std::vector<int> clips = usable_clips(set, placer.rig);
     if (!set.enabled || clips.empty()) return;
-    Random rng(seed, "gestures.head");
+    Random rng(seed, std::string("gestures.") + to_string(CharacterSet::head));
     double free_from = kNever;
     int previous_clip = -1, previous_group = -1;
     const auto& vowels = placer.analysis.vowels;
@@ -181,7 +225,7 @@ void schedule_head(const Placer& placer, std::uint64_t seed, std::vector<ClipEve
         const bool same_unit = previous_clip >= 0 && v.locution_group == previous_group;
         const int clip = same_unit && repeat < placer.params.head_repeat ? previous_clip : clips[pick];
         ClipEvent e;
-        if (!placer.place("head", set, clip, static_cast<int>(vi), free_from, e)) continue;
+        if (!placer.place(CharacterSet::head, set, clip, static_cast<int>(vi), free_from, e)) continue;
         out.push_back(e);
         free_from = e.end_s + set.min_gap_s;
         previous_clip = clip;
@@ -191,11 +235,11 @@ void schedule_head(const Placer& placer, std::uint64_t seed, std::vector<ClipEve
 
 // Body and legs: the paper's frequency slider over all vowels. An accumulator with a random phase
 // triggers every 1/frequency vowels; a trigger that cannot be placed stays owed to the next vowel.
-void schedule_by_frequency(const Placer& placer, const char* name, const ClipSetParams& set, std::uint64_t seed,
-                           std::vector<ClipEvent>& out) {
+void schedule_by_frequency(const Placer& placer, CharacterSet name, std::uint64_t seed, std::vector<ClipEvent>& out) {
+    const ClipSetParams& set = placer.params[name];
     const std::vector<int> clips = usable_clips(set, placer.rig);
     if (!set.enabled || clips.empty() || set.frequency <= 0.0) return;
-    Random rng(seed, std::string("gestures.") + name);
+    Random rng(seed, std::string("gestures.") + to_string(name));
     double owed = rng.uniform();
     double free_from = kNever;
     int previous_clip = -1;
@@ -223,7 +267,7 @@ void schedule_arms(const Placer& placer, const std::vector<ClipEvent>& head, std
     const ClipSetParams& set = placer.params.arms;
     const std::vector<int> clips = usable_clips(set, placer.rig);
     if (!set.enabled || clips.empty()) return;
-    Random rng(seed, "gestures.arms");
+    Random rng(seed, std::string("gestures.") + to_string(CharacterSet::arms));
     std::vector<Side> sides;
     for (int c : clips) sides.push_back(side_of_clip(placer.rig.clips[static_cast<std::size_t>(c)], placer.rig));
     double free_from = kNever;
@@ -244,7 +288,7 @@ void schedule_arms(const Placer& placer, const std::vector<ClipEvent>& head, std
                 if (sides[i] == wanted) candidates.push_back(i);
         const std::size_t chosen = candidates.empty() ? pick : candidates[pick % candidates.size()];
         ClipEvent e;
-        if (!placer.place("arms", set, clips[chosen], static_cast<int>(vi), free_from, e)) continue;
+        if (!placer.place(CharacterSet::arms, set, clips[chosen], static_cast<int>(vi), free_from, e)) continue;
         if (excluded(head, placer.params, e)) continue;
         out.push_back(e);
         free_from = e.end_s + set.min_gap_s;
@@ -260,8 +304,8 @@ std::vector<ClipEvent> schedule_gestures(const SpeechAnalysis& analysis, const R
     std::vector<ClipEvent> head, arms, body, legs;
     schedule_head(placer, seed, head);
     schedule_arms(placer, head, seed, arms);
-    schedule_by_frequency(placer, "body", params.body, seed, body);
-    schedule_by_frequency(placer, "legs", params.legs, seed, legs);
+    schedule_by_frequency(placer, CharacterSet::body, seed, body);
+    schedule_by_frequency(placer, CharacterSet::legs, seed, legs);
     std::vector<ClipEvent> all;
     for (auto* list : {&head, &body, &arms, &legs}) all.insert(all.end(), list->begin(), list->end());
     std::stable_sort(all.begin(), all.end(), [](const ClipEvent& a, const ClipEvent& b) { return a.start_s < b.start_s; });

@@ -4,7 +4,7 @@
 
 #include <glm/gtc/quaternion.hpp>
 
-#include "promanim/schedule.hpp"
+#include "promanim/motion.hpp"
 
 namespace promanim {
 
@@ -41,11 +41,12 @@ RigClip movement(const std::string& name, int node, const Rig& rig, const glm::v
 
 }  // namespace
 
-bool add_procedural_head(Rig& rig, GestureParams& gestures, const glm::vec3& forward) {
+GestureLibrary make_procedural_head(const Rig& rig, const GestureParams& gestures, const glm::vec3& forward) {
+    GestureLibrary out;
     const ProceduralHeadParams& p = gestures.procedural_head;
-    if (p.node.empty() || !gestures.head.clips.empty()) return false;
+    if (p.node.empty() || !gestures.head.clips.empty()) return out;
     const int node = rig.find_node(p.node);
-    if (node < 0) return false;
+    if (node < 0) return out;
     const glm::vec3 up(0.0f, 1.0f, 0.0f);
     const glm::vec3 f = glm::normalize(forward - up * glm::dot(forward, up));
     const glm::vec3 left = glm::cross(up, f);
@@ -62,11 +63,10 @@ bool add_procedural_head(Rig& rig, GestureParams& gestures, const glm::vec3& for
                  {"promanim:turn_right", up, -p.turn_deg}};
     for (const auto& m : moves) {
         if (m.degrees == 0.0) continue;
-        rig.clips.push_back(movement(m.name, node, rig, m.axis, m.degrees, p.duration_s));
-        gestures.head.clips.push_back(m.name);
+        out.clips.push_back(movement(m.name, node, rig, m.axis, m.degrees, p.duration_s));
+        out.of(CharacterSet::head).push_back(m.name);
     }
-    if (gestures.head.nodes.empty()) gestures.head.nodes.push_back(p.node);
-    return !gestures.head.clips.empty();
+    return out;
 }
 
 }  // namespace promanim

@@ -10,7 +10,8 @@ namespace {
 
 // Consonant shapes join the vowel shapes where the rig can show them. A vowel's shape ends where a lip
 // closure begins and starts again at its release, so open lips never fight shut ones.
-void merge_consonants(std::vector<MouthEvent>& mouth, const std::vector<MouthEvent>& consonants, const Controllers& c) {
+void merge_consonants(std::vector<MouthEvent>& mouth, const std::vector<MouthEvent>& consonants,
+                      const SchedulerParams::Shows& shows) {
     std::vector<const MouthEvent*> closures;
     for (const MouthEvent& e : consonants)
         if (e.shape == "PP") closures.push_back(&e);
@@ -23,9 +24,9 @@ void merge_consonants(std::vector<MouthEvent>& mouth, const std::vector<MouthEve
         if (v.start_s < v.peak_s && v.peak_s < v.end_s) vowels.push_back(v);
     }
     for (const MouthEvent& e : consonants) {
-        const ControllerList& list = e.shape == "PP" ? c.viseme_PP : e.shape == "FF" ? c.viseme_FF
-                                   : e.shape == "SS" ? c.viseme_SS : c.viseme_nn;
-        if (driven(list)) vowels.push_back(e);
+        const bool shown = e.shape == "PP" ? shows.viseme_PP : e.shape == "FF" ? shows.viseme_FF
+                         : e.shape == "SS" ? shows.viseme_SS : shows.viseme_nn;
+        if (shown) vowels.push_back(e);
     }
     std::stable_sort(vowels.begin(), vowels.end(), [](const MouthEvent& x, const MouthEvent& y) { return x.start_s < y.start_s; });
     mouth = std::move(vowels);
@@ -33,27 +34,50 @@ void merge_consonants(std::vector<MouthEvent>& mouth, const std::vector<MouthEve
 
 }  // namespace
 
-Schedule schedule_behaviour(const SpeechAnalysis& analysis, const Rig& rig, const Profile& profile, std::uint64_t seed) {
+SchedulerParams scheduler_params(const Profile& profile) {
+    SchedulerParams p;
+    p.lipsync = profile.lipsync;
+    p.blinks = profile.blinks;
+    p.gestures = profile.gestures;
+    p.brows = profile.brows;
+    p.mouth = profile.mouth;
+    p.gaze = profile.gaze;
+    p.base = profile.base;
     const Controllers& c = profile.controllers;
+    SchedulerParams::Shows& s = p.shows;
+    s.jaw = driven(c.jaw);
+    s.blinks = driven(c.blink_left) || driven(c.blink_right);
+    s.brow_raise = driven(c.brow_raise);
+    s.brow_frown = driven(c.brow_frown);
+    s.mouth_shape = driven(c.mouth_shape);
+    s.vowel_visemes = driven(c.viseme_aa) && driven(c.viseme_E) && driven(c.viseme_I) && driven(c.viseme_O) &&
+                      driven(c.viseme_U);
+    s.viseme_PP = driven(c.viseme_PP);
+    s.viseme_FF = driven(c.viseme_FF);
+    s.viseme_SS = driven(c.viseme_SS);
+    s.viseme_nn = driven(c.viseme_nn);
+    s.look_morphs = driven(c.look_up) || driven(c.look_down) || driven(c.look_left) || driven(c.look_right);
+    return p;
+}
+
+Schedule schedule_behaviour(const SpeechAnalysis& analysis, const Rig& rig, const SchedulerParams& params,
+                            std::uint64_t seed) {
+    const SchedulerParams::Shows& shows = params.shows;
     Schedule schedule;
     schedule.duration_s = analysis.duration_s;
     LipSync lips;
-    if (profile.lipsync.enabled && driven(c.jaw)) {
-        lips = schedule_lipsync(analysis, profile.lipsync);
+    if (params.lipsync.enabled && shows.jaw) {
+        lips = schedule_lipsync(analysis, params.lipsync);
         schedule.jaw_open = std::move(lips.jaw_open);
     }
-    if (profile.blinks.enabled && (driven(c.blink_left) || driven(c.blink_right)))
-        schedule.blinks = schedule_blinks(analysis.duration_s, profile.blinks, seed);
-    schedule.clips = schedule_gestures(analysis, rig, profile.gestures, seed);
-    if (driven(c.brow_raise) || (profile.brows.frowns && driven(c.brow_frown)))
-        schedule.brows = schedule_brows(analysis, profile.brows);
-    const bool have_visemes = driven(c.viseme_aa) && driven(c.viseme_E) && driven(c.viseme_I) && driven(c.viseme_O) &&
-                              driven(c.viseme_U);
-    if (driven(c.mouth_shape) || have_visemes) schedule.mouth = schedule_mouth(analysis, profile.mouth, have_visemes);
-    merge_consonants(schedule.mouth, lips.consonants, c);
-    if (!profile.gaze.eyes.empty() || driven(c.look_up) || driven(c.look_down) || driven(c.look_left) ||
-        driven(c.look_right))
-        schedule.gaze = schedule_gaze(analysis, rig, profile.gaze, seed);
+    if (params.blinks.enabled && shows.blinks) schedule.blinks = schedule_blinks(analysis.duration_s, params.blinks, seed);
+    schedule.clips = schedule_gestures(analysis, rig, params.gestures, seed);
+    if (shows.brow_raise || (params.brows.frowns && shows.brow_frown)) schedule.brows = schedule_brows(analysis, params.brows);
+    if (shows.mouth_shape || shows.vowel_visemes)
+        schedule.mouth = schedule_mouth(analysis, params.mouth, shows.vowel_visemes);
+    merge_consonants(schedule.mouth, lips.consonants, shows);
+    if (!params.gaze.eyes.empty() || shows.look_morphs) schedule.gaze = schedule_gaze(analysis, rig, params.gaze, seed);
+    schedule.breaths = schedule_breaths(analysis, params.base);
     return schedule;
 }
 
@@ -74,7 +98,7 @@ std::vector<std::string> validate(const Schedule& schedule) {
         if (b.close_s <= 0.0 || b.open_s <= 0.0) report("blink ", i, " has a non-positive phase");
         previous_end = blink_end;
     }
-    std::map<std::string, double> set_end;
+    std::map<CharacterSet, double> set_end;
     for (std::size_t i = 0; i < schedule.clips.size(); ++i) {
         const ClipEvent& c = schedule.clips[i];
         if (!(c.start_s >= -1e-9 && c.end_s <= end && c.start_s < c.end_s))
@@ -83,7 +107,7 @@ std::vector<std::string> validate(const Schedule& schedule) {
             report("clip ", i, " (", c.clip, ") has its stroke outside the clip");
         if (c.speed <= 0.0) report("clip ", i, " has speed ", c.speed);
         auto [it, inserted] = set_end.try_emplace(c.set, -1.0);
-        if (c.start_s < it->second - 1e-9) report("clip ", i, " (", c.clip, ") overlaps the previous ", c.set, " clip");
+        if (c.start_s < it->second - 1e-9) report("clip ", i, " (", c.clip, ") overlaps the previous ", to_string(c.set), " clip");
         it->second = c.end_s;
     }
     for (std::size_t i = 0; i < schedule.brows.size(); ++i) {
@@ -95,6 +119,13 @@ std::vector<std::string> validate(const Schedule& schedule) {
         const MouthEvent& m = schedule.mouth[i];
         if (!(m.start_s < m.peak_s && m.peak_s < m.end_s && m.end_s <= end && m.release_s < m.end_s))
             report("mouth event ", i, " is malformed");
+    }
+    double breathed_to = 0.0;
+    for (std::size_t i = 0; i < schedule.breaths.size(); ++i) {
+        const BreathEvent& b = schedule.breaths[i];
+        if (!(b.start_s < b.peak_s && b.peak_s < b.end_s && b.end_s <= end)) report("breath ", i, " is malformed");
+        if (b.start_s < breathed_to - 1e-9) report("breath ", i, " starts before the previous one ends");
+        breathed_to = b.end_s;
     }
     for (std::size_t i = 1; i < schedule.gaze.size(); ++i)
         if (schedule.gaze[i].start_s < schedule.gaze[i - 1].start_s) report("gaze shift ", i, " is out of order");

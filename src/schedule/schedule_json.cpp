@@ -24,7 +24,7 @@ std::string schedule_to_json(const Schedule& s) {
     root["jaw_open"] = std::move(jaw);
     json clips = json::array();
     for (const ClipEvent& c : s.clips)
-        clips.push_back(json{{"set", c.set}, {"clip", c.clip}, {"start_s", c.start_s}, {"stroke_s", c.stroke_s},
+        clips.push_back(json{{"set", to_string(c.set)}, {"clip", c.clip}, {"start_s", c.start_s}, {"stroke_s", c.stroke_s},
                              {"end_s", c.end_s}, {"speed", c.speed}, {"weight", c.weight},
                              {"blend_in_s", c.blend_in_s}, {"blend_out_s", c.blend_out_s}, {"vowel", c.vowel}});
     root["clips"] = std::move(clips);
@@ -50,6 +50,10 @@ std::string schedule_to_json(const Schedule& s) {
         gaze.push_back(json{{"start_s", g.start_s}, {"shift_s", g.shift_s}, {"yaw_deg", g.yaw_deg},
                             {"pitch_deg", g.pitch_deg}, {"point", g.point}, {"head_follow", g.head_follow}});
     root["gaze"] = std::move(gaze);
+    json breaths = json::array();
+    for (const BreathEvent& b : s.breaths)
+        breaths.push_back(json{{"start_s", b.start_s}, {"peak_s", b.peak_s}, {"end_s", b.end_s}});
+    root["breaths"] = std::move(breaths);
     return root.dump(1) + "\n";
 }
 
@@ -60,6 +64,8 @@ Schedule schedule_from_json(const std::string& text, const std::string& source_n
         root.get("format").fail("expected \"promanim-schedule\"");
     root.get("version").integer(1, 1);
     Schedule s;
+    std::vector<std::string> set_names;
+    for (const CharacterSetInfo& set : character_sets()) set_names.push_back(set.name);
     constexpr double kMaxTime = 86400.0 * 2;
     s.duration_s = root.get("duration_s").number(0, kMaxTime);
     auto times = [&](JsonObject& o, const char* key) { return o.get(key).number(0, kMaxTime); };
@@ -73,7 +79,7 @@ Schedule schedule_from_json(const std::string& text, const std::string& source_n
     for (const JsonValue& item : root.get("clips").array()) {
         JsonObject o = item.object();
         ClipEvent c;
-        c.set = o.get("set").choice({"head", "body", "arms", "legs"});
+        c.set = *character_set_named(o.get("set").choice(set_names));
         c.clip = o.string("clip");
         c.start_s = times(o, "start_s");
         c.stroke_s = times(o, "stroke_s");
@@ -127,6 +133,13 @@ Schedule schedule_from_json(const std::string& text, const std::string& source_n
         o.finish();
         s.gaze.push_back(g);
     }
+    // Optional: a schedule written before breaths were scheduled breathes at the steady rhythm.
+    if (root.has("breaths"))
+        for (const JsonValue& item : root.get("breaths").array()) {
+            JsonObject o = item.object();
+            s.breaths.push_back(BreathEvent{times(o, "start_s"), times(o, "peak_s"), times(o, "end_s")});
+            o.finish();
+        }
     root.finish();
     return s;
 }

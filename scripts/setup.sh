@@ -41,7 +41,7 @@ fi
 if [[ "${1:-}" != "--build" ]]; then
   # npm ci only when the installed tree is missing or older than the lockfile.
   if [[ ! -f node_modules/.package-lock.json || package-lock.json -nt node_modules/.package-lock.json ]]; then
-    echo "setup: npm ci (gltf-validator, playwright-core, three and @pixiv/three-vrm from package-lock.json)"
+    echo "setup: npm ci (gltf-validator, playwright-core, three, @pixiv/three-vrm and three-vrm-animation from package-lock.json)"
     npm ci --no-audit --no-fund --loglevel=error >/dev/null
   fi
 fi

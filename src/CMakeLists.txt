@@ -44,6 +44,7 @@ add_library(promanim_core STATIC
   gltf/read_rig.cpp
   gltf/meshopt_views.cpp
   gltf/write_gltf.cpp
+  gltf/write_vrma.cpp
   pipeline/run_pipeline.cpp
   report/render_report.cpp
   batch/sha256.cpp

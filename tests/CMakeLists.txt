@@ -75,4 +75,12 @@ if(NOT PROMANIM_SANITIZE)
   endif()
   set_tests_properties(threejs_in_chromium PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS "clients;browser"
     FIXTURES_REQUIRED client_files)
+  # The .vrma output played by @pixiv/three-vrm-animation on Godette (VRM 0.x) and rigs/pim.vrm (VRM 1.0).
+  if(PROMANIM_NODE)
+    add_test(NAME vrma_in_chromium
+      COMMAND ${PROMANIM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/test_vrma.mjs $<TARGET_FILE:promanim> ${PROJECT_SOURCE_DIR} ${PROMANIM_CLIENT_WORK})
+  else()
+    add_test(NAME vrma_in_chromium COMMAND sh -c "echo 'SKIPPED (tool: node): node is missing'; exit 77")
+  endif()
+  set_tests_properties(vrma_in_chromium PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS "clients;browser")
 endif()

@@ -2,6 +2,7 @@
 // outputs add no validator issue, and unsafe or broken files are refused with a clear message.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <glm/gtc/quaternion.hpp>
@@ -18,6 +19,7 @@
 #include "promanim/error.hpp"
 #include "promanim/gltf_writer.hpp"
 #include "promanim/rig.hpp"
+#include "promanim/rig_map.hpp"
 #include "test_support.hpp"
 
 using namespace promanim;
@@ -890,4 +892,276 @@ TEST_CASE("RobotExpressive_meshopt schedules and animates exactly like RobotExpr
     // The schedule plays the rig's own clips (the compressed ones are no longer skipped).
     const json parsed = json::parse(schedules[1]);
     CHECK_FALSE(parsed["clips"].empty());
+}
+
+// ---- VRM animation output (.vrma) and the bundled VRM 1.0 avatar --------------------------------------
+
+namespace {
+
+struct GlbFile {
+    json doc;
+    std::vector<std::uint8_t> bin;
+};
+
+GlbFile read_glb_file(const fs::path& path) {
+    const std::string text = test::read_text(path);
+    const GlbChunks chunks = parse_glb(std::vector<std::uint8_t>(text.begin(), text.end()), path.string());
+    return {json::parse(chunks.json), chunks.bin.value_or(std::vector<std::uint8_t>{})};
+}
+
+std::vector<float> accessor_floats(const GlbFile& g, std::size_t accessor) {
+    const json& a = g.doc["accessors"][accessor];
+    const json& v = g.doc["bufferViews"][a["bufferView"].get<std::size_t>()];
+    const std::size_t components = a["type"] == "VEC4" ? 4 : a["type"] == "VEC3" ? 3 : 1;
+    std::vector<float> out(a["count"].get<std::size_t>() * components);
+    const std::size_t offset = v.value("byteOffset", std::size_t{0}) + a.value("byteOffset", std::size_t{0});
+    REQUIRE(offset + out.size() * 4 <= g.bin.size());
+    std::memcpy(out.data(), g.bin.data() + offset, out.size() * 4);
+    return out;
+}
+
+// One channel of the file's animation: key times and values.
+struct VrmaChannel {
+    std::vector<float> times, values;
+    std::size_t components = 0;
+    // Linear interpolation of component c at time t (clamped to the keys).
+    double at(double t, std::size_t c) const {
+        if (t <= times.front()) return values[c];
+        for (std::size_t k = 0; k + 1 < times.size(); ++k)
+            if (t <= times[k + 1]) {
+                const double u = (t - times[k]) / (times[k + 1] - times[k]);
+                return values[k * components + c] + u * (values[(k + 1) * components + c] - values[k * components + c]);
+            }
+        return values[(times.size() - 1) * components + c];
+    }
+};
+
+// Checks the VRMC_vrm_animation structure and returns every channel by (node, path).
+std::map<std::pair<std::size_t, std::string>, VrmaChannel> check_vrma(const GlbFile& g) {
+    const json& doc = g.doc;
+    std::map<std::pair<std::size_t, std::string>, VrmaChannel> channels;
+    REQUIRE(doc.contains("extensionsUsed"));
+    CHECK(std::find(doc["extensionsUsed"].begin(), doc["extensionsUsed"].end(), "VRMC_vrm_animation") !=
+          doc["extensionsUsed"].end());
+    REQUIRE(doc["extensions"].contains("VRMC_vrm_animation"));
+    const json& ext = doc["extensions"]["VRMC_vrm_animation"];
+    CHECK(ext["specVersion"] == "1.0");
+    const std::size_t nodes = doc["nodes"].size();
+    REQUIRE(doc["animations"].size() == 1);
+    for (const json& ch : doc["animations"][0]["channels"]) {
+        const json& s = doc["animations"][0]["samplers"][ch["sampler"].get<std::size_t>()];
+        CHECK(s["interpolation"] == "LINEAR");
+        VrmaChannel c;
+        c.times = accessor_floats(g, s["input"].get<std::size_t>());
+        c.values = accessor_floats(g, s["output"].get<std::size_t>());
+        c.components = c.values.size() / c.times.size();
+        channels[{ch["target"]["node"].get<std::size_t>(), ch["target"]["path"].get<std::string>()}] = std::move(c);
+    }
+    // Humanoid bones refer to nodes named after them, with identity rest rotations; only the hips translate.
+    const json& bones = ext["humanoid"]["humanBones"];
+    for (const char* required : {"hips", "spine", "head", "leftUpperArm", "leftLowerArm", "leftHand", "rightUpperArm",
+                                 "rightLowerArm", "rightHand", "leftUpperLeg", "rightFoot"})
+        CHECK(bones.contains(required));
+    for (const auto& [name, bone] : bones.items()) {
+        const std::size_t n = bone["node"].get<std::size_t>();
+        REQUIRE(n < nodes);
+        CHECK(doc["nodes"][n]["name"] == name);
+        CHECK_FALSE(doc["nodes"][n].contains("rotation"));
+        if (name != "leftEye" && name != "rightEye") CHECK(channels.count({n, "rotation"}) == 1);
+        CHECK(channels.count({n, "translation"}) == (name == "hips" ? 1u : 0u));
+    }
+    const std::size_t hips = bones["hips"]["node"].get<std::size_t>();
+    CHECK(doc["nodes"][hips]["translation"][1].get<double>() > 0.5);  // standing: VRM's T-pose has the hips up
+    // Expressions: the eight presets at least, each a node animated on translation x within 0..1.
+    const json& presets = ext["expressions"]["preset"];
+    for (const char* e : {"aa", "ih", "ou", "ee", "oh", "blink", "blinkLeft", "blinkRight"}) CHECK(presets.contains(e));
+    for (const char* group : {"preset", "custom"}) {
+        if (!ext["expressions"].contains(group)) continue;
+        for (const auto& [name, e] : ext["expressions"][group].items()) {
+            INFO("expression " << name);
+            const std::size_t n = e["node"].get<std::size_t>();
+            REQUIRE(n < nodes);
+            REQUIRE(channels.count({n, "translation"}) == 1);
+            CHECK(channels.count({n, "rotation"}) == 0);
+            const VrmaChannel& c = channels.at({n, "translation"});
+            for (std::size_t k = 0; k < c.times.size(); ++k) {
+                CHECK(c.values[3 * k] >= 0.0f);
+                CHECK(c.values[3 * k] <= 1.0f);
+                CHECK(c.values[3 * k + 1] == 0.0f);
+                CHECK(c.values[3 * k + 2] == 0.0f);
+            }
+        }
+    }
+    const std::size_t look_at = ext["lookAt"]["node"].get<std::size_t>();
+    REQUIRE(look_at < nodes);
+    CHECK(channels.count({look_at, "rotation"}) == 1);
+    return channels;
+}
+
+double largest_turn_deg(const VrmaChannel& c) {
+    double worst = 0.0;
+    for (std::size_t k = 0; k < c.times.size(); ++k)
+        worst = std::max(worst, 2.0 * std::acos(std::min(1.0, std::abs(static_cast<double>(c.values[4 * k + 3])))) * 180.0 / 3.14159265358979);
+    return worst;
+}
+
+}  // namespace
+
+TEST_CASE("the bundled VRM 1.0 avatar is reproducible, validator-clean and bound in a T-pose", "[gltf][vrma]") {
+    const fs::path vrm = test::source_dir() / "rigs" / "pim.vrm";
+    test::TempDir dir("makevrm");
+    const auto r = test::run_program({PROMANIM_MAKE_RIG_EXE, (dir / "pim.vrm").string()});
+    REQUIRE(r.exit_code == 0);
+    CHECK(test::read_text(dir / "pim.vrm") == test::read_text(vrm));
+    const RigDocument doc = read_rig(vrm, RigLimits{});
+    const json& ext = doc.source().json["extensions"]["VRMC_vrm"];
+    CHECK(ext["specVersion"] == "1.0");
+    CHECK(ext["meta"]["licenseUrl"] == "https://vrm.dev/licenses/1.0/");
+    CHECK(ext["humanoid"]["humanBones"]["hips"]["node"] == doc.rig().find_node("Hips"));
+    CHECK(ext["lookAt"]["type"] == "bone");
+    const json& aa = ext["expressions"]["preset"]["aa"]["morphTargetBinds"][0];
+    const Rig& rig = doc.rig();
+    CHECK(rig.meshes[static_cast<std::size_t>(rig.nodes[aa["node"].get<std::size_t>()].mesh)].target_names[aa["index"].get<std::size_t>()] ==
+          "viseme_aa");
+    // T-pose: each arm's shoulder-to-wrist chain is horizontal and straight out to its side.
+    for (const char* side : {"_L", "_R"}) {
+        const glm::vec3 upper(rig.rest_world_matrix(rig.find_node(std::string("UpperArm") + side))[3]);
+        const glm::vec3 hand(rig.rest_world_matrix(rig.find_node(std::string("Hand") + side))[3]);
+        CHECK(std::abs(hand.y - upper.y) < 1e-4f);
+        CHECK(std::abs(std::abs(hand.x - upper.x) - 0.53f) < 1e-4f);
+    }
+    const auto report = test::validate_gltf(vrm);
+    REQUIRE(report);
+    INFO(report->raw);
+    CHECK(report->errors == 0);
+    CHECK(report->warnings == 0);
+}
+
+TEST_CASE("a .vrma of the bundled VRM avatar: VRMC_vrm_animation 1.0 baked from the schedule, deterministic",
+          "[gltf][vrma]") {
+    const fs::path vrm = test::source_dir() / "rigs" / "pim.vrm";
+    test::TempDir dir("vrma");
+    const std::string profile = (dir / "p.json").string();
+    REQUIRE(test::run_promanim({"init-profile", "--rig", vrm.string(), "-o", profile}).exit_code == 0);
+    const std::string speech = test::example_speech().string();
+    const auto first = test::run_promanim({speech, "--rig", vrm.string(), "--profile", profile, "-o", (dir / "a.vrma").string(),
+                                           "--schedule-out", (dir / "s.json").string(), "--quiet"});
+    REQUIRE(first.exit_code == 0);
+    // Beside a glTF output (--vrma) and from the schedule (bake): the same bytes.
+    const auto second = test::run_promanim({speech, "--rig", vrm.string(), "--profile", profile, "-o",
+                                            (dir / "out.vrm").string(), "--vrma", (dir / "b.vrma").string(), "--quiet"});
+    REQUIRE(second.exit_code == 0);
+    CHECK(fs::exists(dir / "out.vrm"));
+    CHECK(test::read_text(dir / "a.vrma") == test::read_text(dir / "b.vrma"));
+    const auto baked = test::run_promanim({"bake", "--schedule", (dir / "s.json").string(), "--rig", vrm.string(), "--profile",
+                                           profile, "-o", (dir / "c.vrma").string(), "--quiet"});
+    REQUIRE(baked.exit_code == 0);
+    CHECK(test::read_text(dir / "a.vrma") == test::read_text(dir / "c.vrma"));
+
+    const GlbFile g = read_glb_file(dir / "a.vrma");
+    const auto channels = check_vrma(g);
+    const json& ext = g.doc["extensions"]["VRMC_vrm_animation"];
+    auto channel = [&](const json& ref, const char* path) -> const VrmaChannel& {
+        return channels.at({ref["node"].get<std::size_t>(), path});
+    };
+    const json schedule = json::parse(test::read_text(dir / "s.json"));
+    // The lids are shut at the end of each blink's closing and open half a second before it.
+    const VrmaChannel& blink = channel(ext["expressions"]["preset"]["blinkLeft"], "translation");
+    REQUIRE(schedule["blinks"].size() > 3);
+    for (const json& b : schedule["blinks"]) {
+        const double shut = b["start_s"].get<double>() + b["close_s"].get<double>();
+        INFO("blink at " << b["start_s"].get<double>());
+        CHECK(blink.at(shut, 0) > 0.9);
+    }
+    const double first_blink = schedule["blinks"][0]["start_s"].get<double>();
+    if (first_blink > 0.3) CHECK(blink.at(first_blink - 0.2, 0) < 0.01);
+    // The mouth opens with the jaw curve; the head and an arm move; the eyes look around.
+    const VrmaChannel& aa = channel(ext["expressions"]["preset"]["aa"], "translation");
+    double aa_peak = 0.0;
+    for (std::size_t k = 0; k < aa.times.size(); ++k) aa_peak = std::max(aa_peak, static_cast<double>(aa.values[3 * k]));
+    CHECK(aa_peak > 0.3);
+    const json& jaw = schedule["jaw_open"];
+    for (std::size_t i = 0; i < jaw["values"].size(); i += 50)
+        if (jaw["values"][i].get<double>() < 1e-6) {
+            const double t = jaw["start_s"].get<double>() + static_cast<double>(i) * jaw["step_s"].get<double>();
+            bool vowel = false;
+            for (const json& m : schedule["mouth"]) vowel = vowel || (t >= m["start_s"].get<double>() && t <= m["end_s"].get<double>());
+            if (!vowel) CHECK(aa.at(t, 0) < 0.02);
+        }
+    CHECK(largest_turn_deg(channel(ext["humanoid"]["humanBones"]["head"], "rotation")) > 2.0);
+    CHECK(largest_turn_deg(channel(ext["humanoid"]["humanBones"]["leftLowerArm"], "rotation")) > 2.0);
+    CHECK(largest_turn_deg(channel(ext["lookAt"], "rotation")) > 1.0);
+
+    const auto report = test::validate_gltf(dir / "a.vrma");
+    REQUIRE(report);
+    INFO(report->raw);
+    CHECK(report->errors == 0);
+    CHECK(report->warnings == 0);
+}
+
+TEST_CASE("a .vrma of Godette (VRM 0.x) names its bones in VRM 1.0 and is validator-clean", "[gltf][vrma]") {
+    PROMANIM_REQUIRE_SHARED();
+    const fs::path rig = *test::shared_dir() / "rigs" / "Godette_vrm_v4.vrm";
+    const fs::path profile = test::source_dir() / "tests" / "profiles" / "Godette_vrm_v4.json";
+    test::TempDir dir("vrma0");
+    const auto run = test::run_promanim({test::example_speech().string(), "--rig", rig.string(), "--profile", profile.string(),
+                                         "-o", (dir / "g.vrma").string(), "--quiet"});
+    REQUIRE(run.exit_code == 0);
+    const GlbFile g = read_glb_file(dir / "g.vrma");
+    check_vrma(g);
+    const json& bones = g.doc["extensions"]["VRMC_vrm_animation"]["humanoid"]["humanBones"];
+    const RigDocument godette = read_rig(rig, RigLimits{});
+    const VrmInfo info = read_vrm_info(godette);
+    REQUIRE(info.version == 0);
+    for (const auto& [name, node] : info.human_bones) {
+        // VRM 0.x's thumb proximal is VRM 1.0's metacarpal, its intermediate 1.0's proximal.
+        if (name == "leftThumbProximal") CHECK(bones.contains("leftThumbMetacarpal"));
+        if (name == "leftThumbIntermediate") CHECK(bones.contains("leftThumbProximal"));
+        if (name == "leftThumbIntermediate") CHECK_FALSE(bones.contains("leftThumbIntermediate"));
+    }
+    CHECK(bones.size() == info.human_bones.size());
+    // Turned into VRM 1.0's +Z facing: the left hand is on +X.
+    const glm::vec3 left(godette.rig().rest_world_matrix(godette.rig().find_node("hand.l_Armature"))[3]);
+    CHECK(left.x < 0.0f);  // VRM 0.x faces -Z, its left is -X
+    double x = 0.0;
+    for (std::size_t n = bones["leftHand"]["node"].get<std::size_t>(); ;) {
+        x += g.doc["nodes"][n]["translation"][0].get<double>();
+        bool found = false;
+        for (std::size_t p = 0; p < g.doc["nodes"].size(); ++p)
+            if (g.doc["nodes"][p].contains("children"))
+                for (const json& c : g.doc["nodes"][p]["children"])
+                    if (c.get<std::size_t>() == n) {
+                        n = p;
+                        found = true;
+                    }
+        if (!found) break;
+    }
+    CHECK(x > 0.1);
+    const auto report = test::validate_gltf(dir / "g.vrma");
+    REQUIRE(report);
+    INFO(report->raw);
+    CHECK(report->errors == 0);
+    CHECK(report->warnings == 0);
+}
+
+TEST_CASE("a VRM animation of a rig that is not a VRM is refused before anything is written", "[gltf][vrma]") {
+    test::TempDir dir("vrmarefuse");
+    const std::string speech = test::example_speech().string();
+    const auto only = test::run_promanim({speech, "--rig", test::bundled_rig().string(), "--profile",
+                                          test::bundled_profile().string(), "-o", (dir / "x.vrma").string()});
+    CHECK(only.exit_code == 4);
+    CHECK(only.err.find("pim.glb") != std::string::npos);
+    CHECK(only.err.find("needs a VRM avatar") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "x.vrma"));
+    const auto beside = test::run_promanim({speech, "--rig", test::bundled_rig().string(), "--profile",
+                                            test::bundled_profile().string(), "-o", (dir / "x.glb").string(), "--vrma",
+                                            (dir / "x.vrma").string()});
+    CHECK(beside.exit_code == 4);
+    CHECK_FALSE(fs::exists(dir / "x.glb"));
+    CHECK_FALSE(fs::exists(dir / "x.vrma"));
+    const auto wrong = test::run_promanim({speech, "--rig", test::bundled_rig().string(), "--profile",
+                                           test::bundled_profile().string(), "-o", (dir / "x.glb").string(), "--vrma",
+                                           (dir / "x.glb2").string()});
+    CHECK(wrong.exit_code == 2);
+    CHECK(fs::is_empty(dir.path()));
 }

@@ -34,6 +34,9 @@ struct RunRequest {
     std::optional<std::filesystem::path> tags_out;      // the analysis as JSON (docs/analysis.md)
     std::optional<std::filesystem::path> schedule_out;  // the schedule as JSON (docs/schedule.md)
     std::optional<std::filesystem::path> report_out;    // the HTML review page (docs/batch.md "Report")
+    // A VRM animation (.vrma) beside the output; an output ending in .vrma is written as one instead of
+    // a glTF. Either needs a VRM avatar as the rig (Error(Rig) otherwise, before any work is done).
+    std::optional<std::filesystem::path> vrma_out;
 };
 
 // `promanim bake`: an (edited) schedule instead of audio.
@@ -46,6 +49,7 @@ struct BakeRequest {
     RigLimits rig_limits;
     BufferStorage gltf_buffers = BufferStorage::Sidecar;
     OutputChoices choices;
+    std::optional<std::filesystem::path> vrma_out;  // as RunRequest::vrma_out
 };
 
 struct RunReport {
@@ -59,6 +63,7 @@ struct RunReport {
     std::size_t vowels = 0;
     std::size_t clips = 0;
     std::size_t bytes_written = 0;
+    std::size_t vrma_bytes = 0;  // the .vrma written, if any
     std::vector<std::string> warnings;
     std::vector<std::pair<std::string, double>> stage_seconds;  // in pipeline order
 };

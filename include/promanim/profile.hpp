@@ -48,6 +48,9 @@ struct Controllers {
     ControllerList look_up, look_down, look_left, look_right;            // gaze by morphs when no eye joints
 };
 
+// The list of controllers.<key> ("jaw", "viseme_aa", "look_left"...), or nullptr for an unknown key.
+const ControllerList* controller_list(const Controllers& controllers, const std::string& key);
+
 // Where a character set's clips come from: the built-in gesture library (src/motion/), the rig's own
 // clips, or both. Auto = the library only when the set lists no clip of the rig.
 enum class LibraryUse { Auto, Mix, Only, Off };

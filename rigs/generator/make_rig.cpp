@@ -1172,6 +1172,61 @@ std::vector<Clip> make_clips(const Skeleton& sk) {
 }
 
 // ------------------------------------------------------------------------------------------------
+// T-pose (the VRM 1.0 avatar)
+// ------------------------------------------------------------------------------------------------
+
+// VRM 1.0 requires the avatar bound in a T-pose: the arms raised 60 degrees about Z at the upper arm
+// (+Z for the left arm, -Z for the right) to horizontal. Joint j's rigid motion is p -> R_j (p - pivot) +
+// pivot with pivot the upper arm, for the upper arm, forearm and hand; every other joint stays.
+struct ArmRaise {
+    std::array<bool, kJointCount> moved{};
+    std::array<dquat, kJointCount> rot{};
+    std::array<dvec3, kJointCount> pivot{};
+};
+
+ArmRaise t_pose_raise(const Skeleton& sk) {
+    ArmRaise r;
+    for (int j = 0; j < kJointCount; ++j) r.rot[size_t(j)] = dquat(1, 0, 0, 0);
+    for (int side = 0; side < 2; ++side) {
+        const int ua = side == 0 ? UpperArm_L : UpperArm_R;
+        const dquat q = glm::angleAxis(deg(side == 0 ? 60.0 : -60.0), dvec3(0, 0, 1));
+        for (int j = ua; j <= ua + 2; ++j) {
+            r.moved[size_t(j)] = true;
+            r.rot[size_t(j)] = q;
+            r.pivot[size_t(j)] = sk.world[size_t(ua)];
+        }
+    }
+    return r;
+}
+
+Skeleton t_pose_skeleton(const Skeleton& sk, const ArmRaise& r) {
+    Skeleton t = sk;
+    for (int j = 0; j < kJointCount; ++j)
+        if (r.moved[size_t(j)]) t.world[size_t(j)] = r.pivot[size_t(j)] + r.rot[size_t(j)] * (sk.world[size_t(j)] - r.pivot[size_t(j)]);
+    return t;
+}
+
+// Linear blend skinning of the A-pose soup into the T-pose; vertices on joints that stay are left
+// bit-for-bit as they are (the face, whose morph targets are computed from the A-pose vertices).
+void pose_soup(Soup& s, const ArmRaise& r) {
+    for (Vert& v : s.v) {
+        bool any = false;
+        for (int k = 0; k < 4; ++k) any = any || (v.w[size_t(k)] > 0.0 && r.moved[size_t(v.j[size_t(k)])]);
+        if (!any) continue;
+        dvec3 p(0.0), n(0.0);
+        for (int k = 0; k < 4; ++k) {
+            const double w = v.w[size_t(k)];
+            if (w <= 0.0) continue;
+            const size_t j = size_t(v.j[size_t(k)]);
+            p += w * (r.moved[j] ? r.pivot[j] + r.rot[j] * (v.p - r.pivot[j]) : v.p);
+            n += w * (r.rot[j] * v.n);
+        }
+        v.p = p;
+        v.n = glm::normalize(n);
+    }
+}
+
+// ------------------------------------------------------------------------------------------------
 // glTF assembly
 // ------------------------------------------------------------------------------------------------
 
@@ -1335,16 +1390,92 @@ struct BuildStats {
     size_t vertices = 0;
 };
 
-json build_document(BinWriter& bw, BuildStats& stats) {
-    const Skeleton sk = make_skeleton();
+// The VRMC_vrm 1.0 extension of the avatar: humanoid bones, expressions bound to the face's morph
+// targets, bone look-at, and the licence (CC0, as for pim.glb).
+json vrm_extension(int faceNode, const Skeleton& sk) {
+    const std::array<const char*, kJointCount> bone = {
+        "hips", "spine", "chest", "neck", "head", "jaw", "leftEye", "rightEye",
+        "leftShoulder", "leftUpperArm", "leftLowerArm", "leftHand",
+        "rightShoulder", "rightUpperArm", "rightLowerArm", "rightHand",
+        "leftUpperLeg", "leftLowerLeg", "leftFoot",
+        "rightUpperLeg", "rightLowerLeg", "rightFoot"};
+    json humanBones = json::object();
+    for (int j = 0; j < kJointCount; ++j) humanBones[bone[size_t(j)]] = {{"node", 1 + j}};
+    auto target = [](const char* name) {
+        return int(std::find(kTargetNames.begin(), kTargetNames.end(), name) - kTargetNames.begin());
+    };
+    auto expression = [&](std::vector<const char*> targets) {
+        json binds = json::array();
+        for (const char* t : targets) binds.push_back({{"node", faceNode}, {"index", target(t)}, {"weight", 1.0}});
+        return json{{"morphTargetBinds", binds}, {"isBinary", false}};
+    };
+    json preset = json::object();
+    preset["aa"] = expression({"viseme_aa"});
+    preset["ih"] = expression({"viseme_I"});
+    preset["ou"] = expression({"viseme_U"});
+    preset["ee"] = expression({"viseme_E"});
+    preset["oh"] = expression({"viseme_O"});
+    preset["blink"] = expression({"eyeBlinkLeft", "eyeBlinkRight"});
+    preset["blinkLeft"] = expression({"eyeBlinkLeft"});
+    preset["blinkRight"] = expression({"eyeBlinkRight"});
+    preset["surprised"] = expression({"browInnerUp", "browOuterUpLeft", "browOuterUpRight"});
+    preset["angry"] = expression({"browDownLeft", "browDownRight"});
+    // Look expressions for players that aim the eyes by shapes; the look-at below is by bone.
+    preset["lookUp"] = expression({"eyeLookUpLeft", "eyeLookUpRight"});
+    preset["lookDown"] = expression({"eyeLookDownLeft", "eyeLookDownRight"});
+    preset["lookLeft"] = expression({"eyeLookOutLeft", "eyeLookInRight"});
+    preset["lookRight"] = expression({"eyeLookInLeft", "eyeLookOutRight"});
+    const dvec3 eyes = 0.5 * (sk.world[Eye_L] + sk.world[Eye_R]) - sk.world[Head];
+    const glm::vec3 eyesF(eyes);
+    auto range = [](double degrees) { return json{{"inputMaxValue", 90.0}, {"outputScale", degrees}}; };
+    json vrm;
+    vrm["specVersion"] = "1.0";
+    vrm["meta"] = {{"name", "Pim"},
+                   {"version", "1"},
+                   {"authors", {"promanim"}},
+                   {"copyrightInformation", "CC0 1.0 (generated by promanim)"},
+                   {"licenseUrl", "https://vrm.dev/licenses/1.0/"},
+                   {"avatarPermission", "everyone"},
+                   {"allowExcessivelyViolentUsage", true},
+                   {"allowExcessivelySexualUsage", true},
+                   {"commercialUsage", "corporation"},
+                   {"allowPoliticalOrReligiousUsage", true},
+                   {"allowAntisocialOrHateUsage", true},
+                   {"creditNotation", "unnecessary"},
+                   {"allowRedistribution", true},
+                   {"modification", "allowModificationRedistribution"},
+                   {"otherLicenseUrl", "https://creativecommons.org/publicdomain/zero/1.0/"}};
+    vrm["humanoid"] = {{"humanBones", humanBones}};
+    vrm["expressions"] = {{"preset", preset}};
+    vrm["lookAt"] = {{"offsetFromHeadBone", {double(eyesF.x), double(eyesF.y), double(eyesF.z)}},
+                     {"type", "bone"},
+                     {"rangeMapHorizontalInner", range(25.0)},
+                     {"rangeMapHorizontalOuter", range(30.0)},
+                     {"rangeMapVerticalDown", range(25.0)},
+                     {"rangeMapVerticalUp", range(25.0)}};
+    return vrm;
+}
+
+// vrm = false: pim.glb (A-pose, with clips). vrm = true: pim.vrm, the same character bound in a T-pose as
+// VRM 1.0 requires, with the VRMC_vrm extension and no clips (they were authored from the A-pose rest;
+// the built-in gesture library moves a VRM).
+json build_document(BinWriter& bw, BuildStats& stats, bool vrm) {
+    const Skeleton aPose = make_skeleton();
     Soup face, body;
-    add_head(face, sk);
-    add_eyes(face, sk);
-    add_lids(face, sk);
+    add_head(face, aPose);
+    add_eyes(face, aPose);
+    add_lids(face, aPose);
     add_brows(face);
     add_hair(face);
-    add_face_extras(face, sk);
-    add_body(body, sk);
+    add_face_extras(face, aPose);
+    add_body(body, aPose);
+    const ArmRaise raise = t_pose_raise(aPose);
+    if (vrm) {
+        pose_soup(face, raise);
+        pose_soup(body, raise);
+    }
+    // The face's morph fields are keyed on the A-pose head, which the T-pose leaves where it was.
+    const Skeleton sk = vrm ? t_pose_skeleton(aPose, raise) : aPose;
 
     json doc;
     doc["asset"] = {{"version", "2.0"}, {"generator", "promanim-make-rig"}, {"copyright", "CC0 1.0 (generated by promanim)"}};
@@ -1375,7 +1506,7 @@ json build_document(BinWriter& bw, BuildStats& stats) {
 
     json meshes = json::array();
     meshes.push_back(build_mesh(bw, body, "PimBody", false, sk, stats.vertices));
-    meshes.push_back(build_mesh(bw, face, "PimFace", true, sk, stats.vertices));
+    meshes.push_back(build_mesh(bw, face, "PimFace", true, aPose, stats.vertices));
 
     // Inverse bind matrices: with identity rest rotations they are pure translations. Built from the
     // float node translations accumulated in float, so they match what a loader computes.
@@ -1398,7 +1529,7 @@ json build_document(BinWriter& bw, BuildStats& stats) {
 
     // Animations.
     json anims = json::array();
-    for (const Clip& c : make_clips(sk)) {
+    for (const Clip& c : vrm ? std::vector<Clip>{} : make_clips(sk)) {
         std::vector<float> times;
         for (size_t f = 0; f < c.frames.size(); ++f) times.push_back(float(double(f) / kFps));
         const int tv = bw.view(times.data(), times.size() * 4, 0);
@@ -1449,7 +1580,11 @@ json build_document(BinWriter& bw, BuildStats& stats) {
     doc["nodes"] = nodes;
     doc["meshes"] = meshes;
     doc["materials"] = mats;
-    doc["animations"] = anims;
+    if (!anims.empty()) doc["animations"] = anims;
+    if (vrm) {
+        doc["extensionsUsed"] = json::array({"VRMC_vrm"});
+        doc["extensions"] = {{"VRMC_vrm", vrm_extension(faceNode, sk)}};
+    }
     while (bw.data.size() % 4) bw.data.push_back(0);
     doc["buffers"] = json::array({{{"byteLength", bw.data.size()}}});
     doc["bufferViews"] = bw.views;
@@ -1461,12 +1596,14 @@ json build_document(BinWriter& bw, BuildStats& stats) {
 
 int main(int argc, char** argv) {
     if (argc != 2) {
-        std::cerr << "usage: promanim-make-rig OUTPUT.glb\n";
+        std::cerr << "usage: promanim-make-rig OUTPUT.glb | OUTPUT.vrm   (.vrm: the VRM 1.0 avatar, bound in T-pose)\n";
         return 2;
     }
+    const std::string path = argv[1];
+    const bool vrm = path.size() >= 4 && path.compare(path.size() - 4, 4, ".vrm") == 0;
     BinWriter bw;
     BuildStats stats;
-    const json doc = build_document(bw, stats);
+    const json doc = build_document(bw, stats, vrm);
     const std::vector<uint8_t> glb = make_glb(doc, bw.data);
     std::ofstream f(argv[1], std::ios::binary);
     if (!f) {

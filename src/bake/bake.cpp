@@ -363,26 +363,10 @@ void bake_gaze(ChannelSet& channels, const Rig& rig, const Profile& profile, con
                double fps) {
     if (gaze.empty()) return;
     const std::int32_t frames = channels.frames();
-    std::vector<double> yaw(static_cast<std::size_t>(frames)), pitch(yaw.size()), follow(yaw.size());
-    std::size_t k = 0;
-    double from_yaw = 0, from_pitch = 0, from_follow = 0;
-    for (std::int32_t f = 0; f < frames; ++f) {
-        const double t = f / fps;
-        while (k + 1 < gaze.size() && gaze[k + 1].start_s <= t) {
-            // The eyes leave from wherever the previous shift had brought them.
-            const GazeShift& s = gaze[k];
-            const double u = smoothstep((gaze[k + 1].start_s - s.start_s) / s.shift_s);
-            from_yaw += (s.yaw_deg - from_yaw) * u;
-            from_pitch += (s.pitch_deg - from_pitch) * u;
-            from_follow += (s.head_follow - from_follow) * u;
-            ++k;
-        }
-        const GazeShift& s = gaze[k];
-        const double u = t < s.start_s ? 0.0 : smoothstep((t - s.start_s) / s.shift_s);
-        yaw[static_cast<std::size_t>(f)] = from_yaw + (s.yaw_deg - from_yaw) * u;
-        pitch[static_cast<std::size_t>(f)] = from_pitch + (s.pitch_deg - from_pitch) * u;
-        follow[static_cast<std::size_t>(f)] = from_follow + (s.head_follow - from_follow) * u;
-    }
+    const GazeCurves curves = gaze_curves(gaze, fps, frames);
+    const std::vector<double>& yaw = curves.yaw_deg;
+    const std::vector<double>& pitch = curves.pitch_deg;
+    const std::vector<double>& follow = curves.head_follow;
     const GazeParams& p = profile.gaze;
     auto local_delta = [&](int node, double y, double pi) {
         // A world-frame turn expressed in the node's local frame (rest pose).
@@ -409,17 +393,50 @@ void bake_gaze(ChannelSet& channels, const Rig& rig, const Profile& profile, con
     }
 }
 
-const ControllerList* shape_controllers(const Controllers& c, const std::string& shape) {
-    if (shape == "aa") return &c.viseme_aa;
-    if (shape == "E") return &c.viseme_E;
-    if (shape == "I") return &c.viseme_I;
-    if (shape == "O") return &c.viseme_O;
-    if (shape == "PP") return &c.viseme_PP;
-    if (shape == "FF") return &c.viseme_FF;
-    if (shape == "SS") return &c.viseme_SS;
-    if (shape == "nn") return &c.viseme_nn;
+// The controllers.* key a mouth shape drives.
+const char* shape_role(const Controllers& c, const std::string& shape) {
+    if (shape == "aa") return "viseme_aa";
+    if (shape == "E") return "viseme_E";
+    if (shape == "I") return "viseme_I";
+    if (shape == "O") return "viseme_O";
+    if (shape == "PP") return "viseme_PP";
+    if (shape == "FF") return "viseme_FF";
+    if (shape == "SS") return "viseme_SS";
+    if (shape == "nn") return "viseme_nn";
     // The paper's default: the schwa mapped to a simple U shape.
-    return driven(c.mouth_shape) ? &c.mouth_shape : &c.viseme_U;
+    return driven(c.mouth_shape) ? "mouth_shape" : "viseme_U";
+}
+
+// Calls visit(role key, controllers, first frame, last frame, value_at) for every face event of the
+// schedule (jaw, blinks, brows, mouth shapes), value_at(frame) in 0..1: the one description of the face
+// that both the glTF bake and the face curves of a VRM animation use.
+template <typename Visit>
+void visit_face_events(const Schedule& schedule, const Profile& profile, double fps, std::int32_t frames, Visit&& visit) {
+    auto time_of = [fps](std::int32_t f) { return static_cast<double>(f) / fps; };
+    const Controllers& c = profile.controllers;
+    if (!schedule.jaw_open.values.empty())
+        visit("jaw", c.jaw, 0, frames - 1,
+              [&](std::int32_t f) { return static_cast<double>(schedule.jaw_open.sample(time_of(f))); });
+    if (!schedule.blinks.empty()) {
+        auto closure = [&](std::int32_t f) { return blink_closure(schedule.blinks, time_of(f)); };
+        visit("blink_left", c.blink_left, 0, frames - 1, closure);
+        visit("blink_right", c.blink_right, 0, frames - 1, closure);
+    }
+    for (const BrowEvent& b : schedule.brows) {
+        visit(b.frown ? "brow_frown" : "brow_raise", b.frown ? c.brow_frown : c.brow_raise,
+              frame_at_or_after(b.start_s, fps), frame_at_or_before(b.end_s, fps), [&](std::int32_t f) {
+                  return b.amount * bump(time_of(f), b.start_s, b.peak_s, b.release_s, b.end_s);
+              });
+    }
+    // Mouth shapes: where two vowels' shapes overlap, each keeps its own envelope and the weights add,
+    // clamped to [0, 1] at the end.
+    for (const MouthEvent& m : schedule.mouth) {
+        const char* role = shape_role(c, m.shape);
+        visit(role, *controller_list(c, role), frame_at_or_after(m.start_s, fps), frame_at_or_before(m.end_s, fps),
+              [&](std::int32_t f) {
+                  return m.weight * bump(time_of(f), m.start_s, m.peak_s, std::max(m.peak_s, m.release_s), m.end_s);
+              });
+    }
 }
 
 }  // namespace
@@ -429,9 +446,7 @@ Tracks bake(const Schedule& schedule, const Rig& rig, const Profile& profile, do
     // so the animation covers all of it (the epsilon keeps an exact multiple from adding a frame).
     const auto last = static_cast<std::int32_t>(std::ceil(schedule.duration_s * fps - 1e-9));
     const std::int32_t frames = std::max<std::int32_t>(last, 1) + 1;
-    auto time_of = [fps](std::int32_t f) { return static_cast<double>(f) / fps; };
     ChannelSet channels(rig, frames);
-    const Controllers& c = profile.controllers;
     bake_base(channels, rig, base, fps);
 
     // Character sets, each within its mask; sets compose in a fixed order.
@@ -448,28 +463,58 @@ Tracks bake(const Schedule& schedule, const Rig& rig, const Profile& profile, do
 
     bake_gaze(channels, rig, profile, schedule.gaze, fps);
 
-    if (!schedule.jaw_open.values.empty())
-        drive(channels, rig, c.jaw, 0, frames - 1,
-              [&](std::int32_t f) { return static_cast<double>(schedule.jaw_open.sample(time_of(f))); });
-    if (!schedule.blinks.empty()) {
-        auto closure = [&](std::int32_t f) { return blink_closure(schedule.blinks, time_of(f)); };
-        drive(channels, rig, c.blink_left, 0, frames - 1, closure);
-        drive(channels, rig, c.blink_right, 0, frames - 1, closure);
-    }
-    for (const BrowEvent& b : schedule.brows) {
-        const ControllerList& list = b.frown ? c.brow_frown : c.brow_raise;
-        drive(channels, rig, list, frame_at_or_after(b.start_s, fps), frame_at_or_before(b.end_s, fps), [&](std::int32_t f) {
-            return b.amount * bump(time_of(f), b.start_s, b.peak_s, b.release_s, b.end_s);
-        });
-    }
-    // Mouth shapes: where two vowels' shapes overlap, each keeps its own envelope and the weights add,
-    // clamped to [0, 1] at the end.
-    for (const MouthEvent& m : schedule.mouth) {
-        drive(channels, rig, *shape_controllers(c, m.shape), frame_at_or_after(m.start_s, fps),
-              frame_at_or_before(m.end_s, fps),
-              [&](std::int32_t f) { return m.weight * bump(time_of(f), m.start_s, m.peak_s, std::max(m.peak_s, m.release_s), m.end_s); });
-    }
+    visit_face_events(schedule, profile, fps, frames,
+                      [&](const char*, const ControllerList& list, std::int32_t first, std::int32_t last_frame, auto value_at) {
+                          drive(channels, rig, list, first, last_frame, value_at);
+                      });
     return channels.finish(fps);
+}
+
+GazeCurves gaze_curves(const std::vector<GazeShift>& gaze, double fps, std::int32_t frames) {
+    GazeCurves out;
+    out.yaw_deg.assign(static_cast<std::size_t>(frames), 0.0);
+    out.pitch_deg = out.yaw_deg;
+    out.head_follow = out.yaw_deg;
+    if (gaze.empty()) return out;
+    std::size_t k = 0;
+    double from_yaw = 0, from_pitch = 0, from_follow = 0;
+    for (std::int32_t f = 0; f < frames; ++f) {
+        const double t = f / fps;
+        while (k + 1 < gaze.size() && gaze[k + 1].start_s <= t) {
+            // The eyes leave from wherever the previous shift had brought them.
+            const GazeShift& s = gaze[k];
+            const double u = smoothstep((gaze[k + 1].start_s - s.start_s) / s.shift_s);
+            from_yaw += (s.yaw_deg - from_yaw) * u;
+            from_pitch += (s.pitch_deg - from_pitch) * u;
+            from_follow += (s.head_follow - from_follow) * u;
+            ++k;
+        }
+        const GazeShift& s = gaze[k];
+        const double u = t < s.start_s ? 0.0 : smoothstep((t - s.start_s) / s.shift_s);
+        const auto i = static_cast<std::size_t>(f);
+        out.yaw_deg[i] = from_yaw + (s.yaw_deg - from_yaw) * u;
+        out.pitch_deg[i] = from_pitch + (s.pitch_deg - from_pitch) * u;
+        out.head_follow[i] = from_follow + (s.head_follow - from_follow) * u;
+    }
+    return out;
+}
+
+FaceCurves bake_face_curves(const Schedule& schedule, const Profile& profile, double fps) {
+    const auto last = static_cast<std::int32_t>(std::ceil(schedule.duration_s * fps - 1e-9));
+    FaceCurves out;
+    out.fps = fps;
+    out.frames = std::max<std::int32_t>(last, 1) + 1;
+    visit_face_events(schedule, profile, fps, out.frames,
+                      [&](const char* role, const ControllerList&, std::int32_t first, std::int32_t last_frame,
+                          auto value_at) {
+                          std::vector<double>& curve = out.roles[role];
+                          curve.resize(static_cast<std::size_t>(out.frames), 0.0);
+                          first = std::max<std::int32_t>(first, 0);
+                          last_frame = std::min<std::int32_t>(last_frame, out.frames - 1);
+                          for (std::int32_t f = first; f <= last_frame; ++f) curve[static_cast<std::size_t>(f)] += value_at(f);
+                      });
+    out.gaze = gaze_curves(schedule.gaze, fps, out.frames);
+    return out;
 }
 
 }  // namespace promanim

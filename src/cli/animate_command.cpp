@@ -18,7 +18,8 @@ std::string format_seconds(double s) {
     return out.str();
 }
 
-void print_report(const std::string& output, const RunReport& report, bool quiet, bool verbose) {
+void print_report(const std::string& output, const RunReport& report, bool quiet, bool verbose,
+                  const std::string& vrma) {
     if (quiet) return;
     for (const std::string& w : report.warnings) std::cerr << "promanim: warning: " << w << "\n";
     if (verbose) {
@@ -30,6 +31,7 @@ void print_report(const std::string& output, const RunReport& report, bool quiet
     std::cout << "wrote " << output << " (" << format_seconds(report.audio_s) << " s, " << report.vowels << " vowels, "
               << report.clips << " clips, " << report.blinks << " blinks, " << report.channels << " channels, "
               << report.keys_after << " keys)\n";
+    if (!vrma.empty()) std::cout << "wrote " << vrma << " (VRM animation, " << report.vrma_bytes << " bytes)\n";
 }
 
 void add_gltf_buffers_option(CLI::App& app, std::string& value) {
@@ -52,6 +54,12 @@ void add_output_choice_options(CLI::App& app, OutputChoiceOptions& options) {
                  "leave textures, images and samplers out (small review files; geometry and morph targets stay)");
 }
 
+void add_vrma_option(CLI::App& app, std::string& path) {
+    app.add_option("--vrma", path,
+                   "also write the animation as a VRM animation (.vrma, VRMC_vrm_animation 1.0) that plays on any VRM "
+                   "avatar; the rig must be a VRM (0.x or 1.0), else exit 4. -o out.vrma writes only that");
+}
+
 OutputChoices output_choices(const OutputChoiceOptions& options) {
     OutputChoices choices;
     if (!options.animation_index.empty())
@@ -64,7 +72,7 @@ OutputChoices output_choices(const OutputChoiceOptions& options) {
 namespace {
 
 struct AnimateOptions {
-    std::string audio, rig, profile, output, buffers = "sidecar", tags_out, schedule_out, report;
+    std::string audio, rig, profile, output, buffers = "sidecar", tags_out, schedule_out, report, vrma;
     double fps = 0.0;
     std::uint64_t seed = 0;
     double max_audio = 0.0;
@@ -102,8 +110,9 @@ int animate(const AnimateOptions& o) {
     if (!o.tags_out.empty()) request.tags_out = o.tags_out;
     if (!o.schedule_out.empty()) request.schedule_out = o.schedule_out;
     if (!o.report.empty()) request.report_out = o.report;
+    if (!o.vrma.empty()) request.vrma_out = o.vrma;
 
-    print_report(o.output, run_pipeline(request), o.quiet, o.verbose);
+    print_report(o.output, run_pipeline(request), o.quiet, o.verbose, o.vrma);
     return 0;
 }
 
@@ -114,12 +123,13 @@ Command add_animate_command(CLI::App& root) {
     root.add_option("audio", o->audio, "speech recording (any format libsndfile reads: WAV, FLAC, OGG, AIFF...)");
     root.add_option("--rig", o->rig, "rigged character: .glb, .gltf or .vrm");
     root.add_option("--profile", o->profile, "animation profile (JSON); see profiles/reference.json");
-    root.add_option("-o,--output", o->output, "output file: .glb or .vrm (binary) or .gltf (JSON)");
+    root.add_option("-o,--output", o->output, "output file: .glb or .vrm (binary), .gltf (JSON) or .vrma (VRM animation)");
     o->fps_opt = root.add_option("--fps", o->fps, "bake rate in frames/s (default: the profile's animation.fps, 30)")
                      ->check(CLI::Range(1.0, 240.0));
     o->seed_opt = root.add_option("--seed", o->seed, "seed for blinks, gaze and clip choice (default: the profile's)");
     add_gltf_buffers_option(root, o->buffers);
     add_output_choice_options(root, o->choices);
+    add_vrma_option(root, o->vrma);
     o->max_audio_opt = root.add_option("--max-audio-seconds", o->max_audio, "longest accepted audio (default 43200)")
                            ->check(CLI::Range(0.001, 86400.0));
     root.add_option("--max-rig-bytes", o->rig_limits.max_file_bytes, "largest accepted rig incl. buffers (default 2 GiB)");

@@ -35,7 +35,9 @@ Command add_bake_command(CLI::App& root);
 Command add_batch_command(CLI::App& root);
 
 // Warnings, the verbose key counts and timings, and the one-line summary of a finished run.
-void print_report(const std::string& output, const RunReport& report, bool quiet, bool verbose);
+// `vrma`: the VRM animation written beside the output (--vrma), or empty.
+void print_report(const std::string& output, const RunReport& report, bool quiet, bool verbose,
+                  const std::string& vrma = {});
 
 // --gltf-buffers sidecar|embed, shared by the commands that write glTF; the string is read back with
 // buffer_storage() after parsing.
@@ -51,6 +53,8 @@ struct OutputChoiceOptions {
 };
 void add_output_choice_options(CLI::App& app, OutputChoiceOptions& options);
 OutputChoices output_choices(const OutputChoiceOptions& options);
+// --vrma FILE (the main command and bake; batch writes one output per job).
+void add_vrma_option(CLI::App& app, std::string& path);
 
 // Locale-independent seconds with millisecond precision for messages.
 std::string format_seconds(double s);

@@ -13,6 +13,7 @@
 #include "promanim/report.hpp"
 #include "promanim/rig_map.hpp"
 #include "promanim/schedule.hpp"
+#include "promanim/vrma.hpp"
 #include "common/test_hooks.hpp"
 #include "profile/json_reader.hpp"
 
@@ -130,38 +131,79 @@ Profile load_profile_with(const std::filesystem::path& path, std::optional<doubl
     return profile;
 }
 
+// Where a run writes: the glTF (unless -o names a .vrma) and the VRM animation (when asked for), and the
+// avatar's VRM data for the latter (checked before any work is done).
+struct Outputs {
+    std::optional<std::filesystem::path> gltf;
+    std::optional<std::filesystem::path> vrma;
+    VrmInfo vrm;
+};
+
+Outputs plan_outputs(const std::filesystem::path& output, const std::optional<std::filesystem::path>& vrma_out) {
+    Outputs out;
+    if (is_vrma_path(output)) out.vrma = output;
+    else out.gltf = output;
+    if (vrma_out) {
+        if (out.vrma)
+            throw Error(ErrorKind::Usage, vrma_out->string() + ": --vrma is given with an -o that is already a .vrma (" +
+                                              output.string() + "); give one of them");
+        if (!is_vrma_path(*vrma_out))
+            throw Error(ErrorKind::Usage, vrma_out->string() + ": --vrma needs a file name ending in .vrma");
+        if (*vrma_out == output) throw Error(ErrorKind::Usage, vrma_out->string() + ": the same path is given for two outputs");
+        out.vrma = vrma_out;
+    }
+    return out;
+}
+
 // The stages after scheduling, shared by the main command and `bake`.
-void bake_and_write(const Schedule& schedule, const RigDocument& rig, const Scene& scene,
-                    const std::filesystem::path& output, BufferStorage buffers, const OutputChoices& choices,
-                    RunReport& report, StageClock& clock) {
+void bake_and_write(const Schedule& schedule, const RigDocument& rig, const Scene& scene, const Outputs& outputs,
+                    BufferStorage buffers, const OutputChoices& choices, RunReport& report, StageClock& clock) {
     const Profile& profile = scene.profile;
     check_invariants(validate(schedule), "the schedule");
     report.blinks = schedule.blinks.size();
     report.clips = schedule.clips.size();
     Tracks tracks = bake(schedule, scene.rig, profile, profile.animation.fps, scene.base);
     check_invariants(validate(tracks), "the baked tracks");
+    // The VRM animation is retargeted from every baked frame, not from the reduced keys.
+    std::optional<Tracks> per_frame;
+    if (outputs.vrma) per_frame = tracks;
     const ReduceStats reduced = reduce_keys(tracks, profile.bake);
     check_invariants(validate(tracks), "the reduced tracks");
     report.keys_before = reduced.keys_before;
     report.keys_after = reduced.keys_after;
     clock.lap("bake");
 
-    WriteOptions options;
-    options.animation_name = profile.animation.name;
-    options.place = choices.place.value_or(profile.animation.first ? AnimationPlace::First : AnimationPlace::Last);
-    options.keep_rig_animations = choices.keep_source_clips.value_or(profile.animation.keep_rig_animations);
-    options.keep_textures = choices.keep_textures;
-    options.gltf_buffers = buffers;
-    const WriteStats written = write_animated_gltf(rig, tracks, options, output);
-    for (const std::string& w : written.warnings) report.warnings.push_back(w);
-    report.channels = written.channels;
-    report.bytes_written = written.bytes_written;
-    if (written.channels == 0) report.warnings.push_back("nothing was animated: the output has no promanim animation");
+    if (outputs.gltf) {
+        WriteOptions options;
+        options.animation_name = profile.animation.name;
+        options.place = choices.place.value_or(profile.animation.first ? AnimationPlace::First : AnimationPlace::Last);
+        options.keep_rig_animations = choices.keep_source_clips.value_or(profile.animation.keep_rig_animations);
+        options.keep_textures = choices.keep_textures;
+        options.gltf_buffers = buffers;
+        const WriteStats written = write_animated_gltf(rig, tracks, options, *outputs.gltf);
+        for (const std::string& w : written.warnings) report.warnings.push_back(w);
+        report.channels = written.channels;
+        report.bytes_written = written.bytes_written;
+        if (written.channels == 0) report.warnings.push_back("nothing was animated: the output has no promanim animation");
+    }
+    if (outputs.vrma) {
+        const FaceCurves face = bake_face_curves(schedule, profile, profile.animation.fps);
+        const VrmaStats written = write_vrma(rig, outputs.vrm, *per_frame, face, profile, *outputs.vrma);
+        report.vrma_bytes = written.bytes_written;
+        if (!outputs.gltf) {
+            // -o out.vrma: the counts printed are the VRM animation's.
+            report.channels = written.bones + written.expressions + 1;
+            report.keys_after = written.keys;
+            report.bytes_written = written.bytes_written;
+        }
+    }
     clock.lap("write");
 }
 
-void check_outputs(const std::filesystem::path& output, BufferStorage buffers,
-                   const std::vector<std::filesystem::path>& inputs) {
+void check_outputs(const Outputs& outputs, BufferStorage buffers, const std::vector<std::filesystem::path>& inputs) {
+    if (outputs.vrma) check_output_path(*outputs.vrma, inputs);
+    if (!outputs.gltf) return;
+    const std::filesystem::path& output = *outputs.gltf;
     check_output_path(output, inputs);
     if (output.extension() == ".gltf" && buffers == BufferStorage::Sidecar)
         check_output_path(output.parent_path() / (output.stem().string() + ".bin"), inputs);
@@ -173,11 +215,12 @@ RunReport run_pipeline(const RunRequest& request) {
     RunReport report;
     StageClock clock(report);
     const std::vector<std::filesystem::path> inputs{request.audio, request.rig, request.profile};
-    check_outputs(request.output, request.gltf_buffers, inputs);
+    Outputs outputs = plan_outputs(request.output, request.vrma_out);
+    check_outputs(outputs, request.gltf_buffers, inputs);
     for (const auto* extra : {&request.tags_out, &request.schedule_out, &request.report_out})
         if (*extra) {
             check_output_path(**extra, inputs);
-            if (**extra == request.output)
+            if (**extra == request.output || (request.vrma_out && **extra == *request.vrma_out))
                 throw Error(ErrorKind::Usage, (*extra)->string() + ": the same path is given for two outputs");
         }
 
@@ -189,6 +232,7 @@ RunReport run_pipeline(const RunRequest& request) {
 
     const RigDocument rig = read_rig(request.rig, request.rig_limits);
     report.warnings = rig.rig().warnings;
+    if (outputs.vrma) outputs.vrm = require_vrm_avatar(rig);
     check_profile_against_rig(profile, rig.rig());
     const Scene scene = make_scene(rig, profile);
     for (const std::string& w : scene.warnings) report.warnings.push_back(w);
@@ -208,7 +252,7 @@ RunReport run_pipeline(const RunRequest& request) {
     const Schedule schedule = schedule_behaviour(analysis, scene.rig, scene.profile, profile.animation.seed);
     clock.lap("schedule");
 
-    bake_and_write(schedule, rig, scene, request.output, request.gltf_buffers, request.choices, report, clock);
+    bake_and_write(schedule, rig, scene, outputs, request.gltf_buffers, request.choices, report, clock);
     if (request.tags_out)
         write_file_atomically(*request.tags_out, export_tags(analysis, TagFormat::Json, request.audio.filename().string()));
     if (request.schedule_out) write_file_atomically(*request.schedule_out, schedule_to_json(schedule));
@@ -224,12 +268,14 @@ RunReport run_pipeline(const RunRequest& request) {
 RunReport run_bake(const BakeRequest& request) {
     RunReport report;
     StageClock clock(report);
-    check_outputs(request.output, request.gltf_buffers, {request.schedule, request.rig, request.profile});
+    Outputs outputs = plan_outputs(request.output, request.vrma_out);
+    check_outputs(outputs, request.gltf_buffers, {request.schedule, request.rig, request.profile});
     Profile profile = load_profile_with(request.profile, request.fps);
     report.fps = profile.animation.fps;
     report.seed = profile.animation.seed;
     const RigDocument rig = read_rig(request.rig, request.rig_limits);
     report.warnings = rig.rig().warnings;
+    if (outputs.vrma) outputs.vrm = require_vrm_avatar(rig);
     check_profile_against_rig(profile, rig.rig());
     const Scene scene = make_scene(rig, profile);
     const std::string name = request.schedule.string();
@@ -245,7 +291,7 @@ RunReport run_bake(const BakeRequest& request) {
             throw Error(ErrorKind::Profile, name + ": clip \"" + c.clip + "\" is not in rig " + request.rig.string());
     report.audio_s = schedule.duration_s;
     clock.lap("read");
-    bake_and_write(schedule, rig, scene, request.output, request.gltf_buffers, request.choices, report, clock);
+    bake_and_write(schedule, rig, scene, outputs, request.gltf_buffers, request.choices, report, clock);
     return report;
 }
 

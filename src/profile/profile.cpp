@@ -16,6 +16,20 @@
 
 namespace promanim {
 
+const ControllerList* controller_list(const Controllers& c, const std::string& key) {
+    const std::pair<const char*, const ControllerList*> lists[] = {
+        {"jaw", &c.jaw},           {"blink_left", &c.blink_left}, {"blink_right", &c.blink_right},
+        {"brow_raise", &c.brow_raise}, {"brow_frown", &c.brow_frown}, {"mouth_shape", &c.mouth_shape},
+        {"viseme_aa", &c.viseme_aa}, {"viseme_E", &c.viseme_E},   {"viseme_I", &c.viseme_I},
+        {"viseme_O", &c.viseme_O},   {"viseme_U", &c.viseme_U},   {"viseme_PP", &c.viseme_PP},
+        {"viseme_FF", &c.viseme_FF}, {"viseme_SS", &c.viseme_SS}, {"viseme_nn", &c.viseme_nn},
+        {"look_up", &c.look_up},     {"look_down", &c.look_down}, {"look_left", &c.look_left},
+        {"look_right", &c.look_right}};
+    for (const auto& [name, list] : lists)
+        if (key == name) return list;
+    return nullptr;
+}
+
 const char* to_string(LibraryUse use) {
     switch (use) {
     case LibraryUse::Auto: return "auto";

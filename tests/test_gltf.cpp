@@ -1066,7 +1066,8 @@ TEST_CASE("a .vrma of the bundled VRM avatar: VRMC_vrm_animation 1.0 baked from 
     };
     const json schedule = json::parse(test::read_text(dir / "s.json"));
     // The lids are shut at the end of each blink's closing and open half a second before it.
-    const VrmaChannel& blink = channel(ext["expressions"]["preset"]["blinkLeft"], "translation");
+    // Both-eye blinks go to the both-eye expression.
+    const VrmaChannel& blink = channel(ext["expressions"]["preset"]["blink"], "translation");
     REQUIRE(schedule["blinks"].size() > 3);
     for (const json& b : schedule["blinks"]) {
         const double shut = b["start_s"].get<double>() + b["close_s"].get<double>();

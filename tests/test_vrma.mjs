@@ -75,6 +75,16 @@ for (const c of cases) {
   execFileSync(exe, [speech, '--rig', c.rig, '--profile', c.profile, '-o', glb, '--vrma', vrma, '--schedule-out', schedule,
     '--quiet'], { stdio: 'inherit' });
   c.schedule = JSON.parse(fs.readFileSync(schedule, 'utf8'));
+  // The keys three.js gives the compared morphs: its dictionary uses mesh.extras.targetNames, else indices
+  // (Godette keeps its names in primitive extras).
+  const bytes = fs.readFileSync(c.rig);
+  const doc = JSON.parse(bytes.subarray(20, 20 + bytes.readUInt32LE(12)).toString('utf8'));
+  c.morphKeys = [];
+  (doc.meshes ?? []).forEach((mesh, m) => {
+    const own = mesh.extras?.targetNames;
+    const names = own ?? mesh.primitives?.[0]?.extras?.targetNames ?? [];
+    names.forEach((n, i) => { if (c.faceMorphs.includes(n)) c.morphKeys.push({ name: n, key: m + '|' + (own ? n : String(i)) }); });
+  });
   files[`/files/${c.name}.avatar.vrm`] = c.rig;
   files[`/files/${c.name}.baked.vrm`] = glb;
   files[`/files/${c.name}.vrma`] = vrma;
@@ -101,9 +111,11 @@ import { VRMAnimationLoaderPlugin, VRMLookAtQuaternionProxy, createVRMAnimationC
 const loadVrm = async (url) => {
   const loader = new GLTFLoader();
   loader.register((parser) => new VRMLoaderPlugin(parser));
-  return (await loader.loadAsync(url)).userData.vrm;
+  const gltf = await loader.loadAsync(url);
+  gltf.userData.vrm.parser = gltf.parser;
+  return gltf.userData.vrm;
 };
-// World rotation of each raw humanoid bone relative to its rest, and morph weights by target name.
+// World rotation of each raw humanoid bone, and morph weights keyed "glTF mesh index|three.js target key".
 const pose = (vrm, bones) => {
   vrm.scene.updateMatrixWorld(true);
   const out = { bones: {}, morphs: {} };
@@ -116,8 +128,9 @@ const pose = (vrm, bones) => {
   }
   vrm.scene.traverse((m) => {
     if (!m.isMesh || !m.morphTargetDictionary) return;
+    const mesh = vrm.parser.associations.get(m)?.meshes;
     for (const [k, i] of Object.entries(m.morphTargetDictionary))
-      out.morphs[k] = Math.max(out.morphs[k] ?? -Infinity, m.morphTargetInfluences[i]);
+      out.morphs[mesh + '|' + k] = Math.max(out.morphs[mesh + '|' + k] ?? -Infinity, m.morphTargetInfluences[i]);
   });
   return out;
 };
@@ -143,13 +156,12 @@ window.sample = async (name, opts) => {
   const mixer = new THREE.AnimationMixer(vrm.scene);
   mixer.clipAction(clip).play();
   const rest = pose(vrm, opts.bones);
-  // The .glb baked for the same avatar, played as is.
-  const baked = await loadVrm('/files/' + name + '.baked.vrm');
-  const bakedGltfMixer = new THREE.AnimationMixer(baked.scene);
+  // The .glb baked for the same avatar, played as is (animation 0).
   const bakedLoader = new GLTFLoader();
   bakedLoader.register((parser) => new VRMLoaderPlugin(parser));
   const bakedGltf = await bakedLoader.loadAsync('/files/' + name + '.baked.vrm');
   const b = bakedGltf.userData.vrm;
+  b.parser = bakedGltf.parser;
   const bMixer = new THREE.AnimationMixer(bakedGltf.scene);
   bMixer.clipAction(bakedGltf.animations[0]).play();
   const bakedRest = pose(b, opts.bones);
@@ -193,7 +205,11 @@ try {
   });
   const page = await browser.newPage();
   const problems = [];
-  page.on('console', (m) => { if (m.type() === 'error' || m.type() === 'warning') problems.push(m.type() + ': ' + m.text()); });
+  // three-vrm's own note on loading Godette (a VRM 0.x look-at curve it ignores) is about the avatar, not the .vrma.
+  const avatarNote = /Curves of LookAtDegreeMap defined in VRM 0\.0 are not supported/;
+  page.on('console', (m) => {
+    if ((m.type() === 'error' || m.type() === 'warning') && !avatarNote.test(m.text())) problems.push(m.type() + ': ' + m.text());
+  });
   page.on('pageerror', (e) => problems.push('page error: ' + e.message));
   const outside = [];
   await page.route('**/*', (route) => {
@@ -297,14 +313,16 @@ try {
     check(corr > 0.6 && Math.max(...got) > 0.3, `${c.name}: aa follows the schedule's jaw curve (correlation ${corr.toFixed(3)}, peak ${Math.max(...got).toFixed(2)})`);
 
     if (c.faceMorphs.length) {
-      let worstW = 0, worstWAt = '';
+      check(new Set(c.morphKeys.map((k) => k.name)).size === c.faceMorphs.length, `${c.name}: the avatar has the morphs ${c.faceMorphs.join(' ')}`);
+      let worstW = 0, worstWAt = '', peak = 0;
       for (const row of rows)
-        for (const m of c.faceMorphs) {
-          const a = row.morphs[m], b = row.baked.morphs[m];
-          if (a === undefined || b === undefined) { worstW = Infinity; worstWAt = `${m} missing`; continue; }
-          if (Math.abs(a - b) > worstW) { worstW = Math.abs(a - b); worstWAt = `${m} at ${row.t.toFixed(2)} s`; }
+        for (const { name, key } of c.morphKeys) {
+          const a = row.morphs[key], b = row.baked.morphs[key];
+          if (a === undefined || b === undefined) { worstW = Infinity; worstWAt = `${name} missing`; continue; }
+          peak = Math.max(peak, b);
+          if (Math.abs(a - b) > worstW) { worstW = Math.abs(a - b); worstWAt = `${name} at ${row.t.toFixed(2)} s`; }
         }
-      check(worstW < 0.05, `${c.name}: the mouth and lid morphs the expressions drive agree with the .glb's (worst ${worstW.toFixed(3)}, ${worstWAt})`);
+      check(worstW < 0.05 && peak > 0.5, `${c.name}: the mouth and lid morphs the expressions drive agree with the .glb's (${c.morphKeys.length} morphs, worst ${worstW.toFixed(3)}, ${worstWAt})`);
     }
     const yawSpread = Math.max(...rows.map((row) => Math.abs(row.yaw))) + Math.max(...rows.map((row) => Math.abs(row.pitch)));
     check(yawSpread > 0.5, `${c.name}: the look-at moves (largest |yaw| + |pitch| ${yawSpread.toFixed(2)} deg)`);

@@ -76,12 +76,14 @@ std::pair<std::string, bool> vrm1_expression_name(const VrmExpression& e, int ve
     return {e.name, false};
 }
 
-// The expression a face role stands for when the avatar has no expression binding its shape.
+// The expression a face role stands for. The schedule's blinks close both eyes at once (blink_left and
+// blink_right carry the same closure), so both go to the both-eye `blink` that players blend with
+// (avatars often make blinkLeft/Right binary, for winks); blinkLeft/Right are the fallback.
 std::string preferred_expression(const std::string& role) {
     static const std::map<std::string, std::string> table = {
         {"jaw", "aa"},         {"viseme_aa", "aa"},        {"viseme_I", "ih"},        {"viseme_U", "ou"},
-        {"viseme_E", "ee"},    {"viseme_O", "oh"},         {"mouth_shape", "ou"},     {"blink_left", "blinkLeft"},
-        {"blink_right", "blinkRight"}, {"brow_raise", "surprised"}, {"brow_frown", "angry"}};
+        {"viseme_E", "ee"},    {"viseme_O", "oh"},         {"mouth_shape", "ou"},     {"blink_left", "blink"},
+        {"blink_right", "blink"}, {"brow_raise", "surprised"}, {"brow_frown", "angry"}};
     const auto it = table.find(role);
     return it == table.end() ? std::string() : it->second;
 }

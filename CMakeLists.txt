@@ -23,6 +23,8 @@ find_package(meshoptimizer REQUIRED CONFIG)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 pkg_check_modules(SAMPLERATE REQUIRED IMPORTED_TARGET samplerate)
+# zlib1g-dev: the watchable review page (--report-media) embeds the model deflate-compressed.
+find_package(ZLIB REQUIRED)
 
 # Warnings apply to the project's own code only; third-party headers are included as SYSTEM.
 set(PROMANIM_WARNINGS -Wall -Wextra -Wshadow -Wpedantic -Wconversion -Wno-sign-conversion

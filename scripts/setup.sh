@@ -9,7 +9,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 build_packages=(build-essential cmake pkg-config libtinygltf-dev libglm-dev libsndfile1-dev libeigen3-dev
-                libcli11-dev catch2 nlohmann-json3-dev libsamplerate0-dev libmeshoptimizer-dev)
+                libcli11-dev catch2 nlohmann-json3-dev libsamplerate0-dev libmeshoptimizer-dev zlib1g-dev)
 # sox and espeak-ng make test audio, praat is the pitch/intensity oracle, time measures benchmarks,
 # parallel runs the batch recipe test, chromium + nodejs/npm run the validator, the report test and the
 # three.js client test, blender + python3-numpy (its glTF importer needs numpy) the Blender import test.

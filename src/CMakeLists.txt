@@ -1,3 +1,37 @@
+# three.js for the watchable review page's 3D panel (--report-media): the ES module files from the
+# repository's node_modules (package-lock.json; scripts/setup.sh runs npm ci), gzip-compressed into
+# promanim at build time by report/embed_threejs.cmake, so the page needs no network and no installed
+# files. Without them promanim still builds and the page says the 3D panel is unavailable; run cmake
+# again (scripts/build.sh) after npm ci.
+set(PROMANIM_THREE_DIR "${PROJECT_SOURCE_DIR}/node_modules/three" CACHE PATH
+    "three.js npm package whose modules the review page's 3D panel embeds")
+# In an order where each file's imports come before it.
+set(PROMANIM_THREE_FILES build/three.core.js build/three.module.js examples/jsm/utils/BufferGeometryUtils.js
+    examples/jsm/utils/SkeletonUtils.js examples/jsm/loaders/GLTFLoader.js examples/jsm/controls/OrbitControls.js)
+set(PROMANIM_THREE_FOUND TRUE)
+set(PROMANIM_THREE_DEPENDS "${PROMANIM_THREE_DIR}/package.json")
+foreach(file IN LISTS PROMANIM_THREE_FILES)
+  if(NOT EXISTS "${PROMANIM_THREE_DIR}/${file}")
+    set(PROMANIM_THREE_FOUND FALSE)
+  endif()
+  list(APPEND PROMANIM_THREE_DEPENDS "${PROMANIM_THREE_DIR}/${file}")
+endforeach()
+if(PROMANIM_THREE_FOUND AND EXISTS "${PROMANIM_THREE_DIR}/package.json")
+  string(REPLACE ";" "|" three_modules "${PROMANIM_THREE_FILES}")
+  set(PROMANIM_THREE_SOURCE ${CMAKE_CURRENT_BINARY_DIR}/threejs_bundle.cpp)
+  add_custom_command(OUTPUT ${PROMANIM_THREE_SOURCE}
+    COMMAND ${CMAKE_COMMAND} -DTHREE_DIR=${PROMANIM_THREE_DIR} -DMODULES=${three_modules} -DOUT=${PROMANIM_THREE_SOURCE}
+            -DWORK=${CMAKE_CURRENT_BINARY_DIR}/threejs_gz -P ${CMAKE_CURRENT_SOURCE_DIR}/report/embed_threejs.cmake
+    DEPENDS ${PROMANIM_THREE_DEPENDS} ${CMAKE_CURRENT_SOURCE_DIR}/report/embed_threejs.cmake
+    COMMENT "Embedding three.js from ${PROMANIM_THREE_DIR} for the review page's 3D panel"
+    VERBATIM)
+  message(STATUS "Review page 3D panel: three.js from ${PROMANIM_THREE_DIR}")
+else()
+  set(PROMANIM_THREE_SOURCE report/threejs_absent.cpp)
+  message(STATUS "Review page 3D panel: unavailable (no three.js in ${PROMANIM_THREE_DIR}; run scripts/setup.sh, "
+                 "which runs npm ci, then cmake again)")
+endif()
+
 # The core library: one folder per pipeline stage (decode -> analysis -> schedule -> bake -> gltf),
 # plus the profile, the pipeline that chains them, and the command line.
 add_library(promanim_core STATIC
@@ -46,6 +80,9 @@ add_library(promanim_core STATIC
   gltf/write_gltf.cpp
   pipeline/run_pipeline.cpp
   report/render_report.cpp
+  report/report_media.cpp
+  report/report_player.cpp
+  ${PROMANIM_THREE_SOURCE}
   batch/sha256.cpp
   batch/manifest.cpp
   batch/run_batch.cpp
@@ -60,6 +97,7 @@ target_compile_definitions(promanim_core PUBLIC PROMANIM_VERSION="${PROJECT_VERS
 target_link_libraries(promanim_core
   PUBLIC glm::glm
   PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json Eigen3::Eigen PkgConfig::SNDFILE PkgConfig::SAMPLERATE
+          ZLIB::ZLIB  # the watchable review page compresses the model it embeds
           # Only gltf/meshopt_views.cpp includes meshoptimizer.h (whose API macro defaults to nothing), so
           # the library is linked without its usage requirements: they would change every file's flags.
           $<LINK_ONLY:meshoptimizer::meshoptimizer>)

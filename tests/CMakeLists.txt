@@ -27,7 +27,7 @@ target_compile_definitions(promanim_tests PRIVATE
   PROMANIM_MAKE_RIG_EXE="$<TARGET_FILE:promanim-make-rig>")
 # meshoptimizer: test_gltf.cpp encodes compressed animations to check the reader decodes them (linked
 # only, as in src/: the header needs none of the target's definitions).
-target_link_libraries(promanim_tests PRIVATE promanim_allocator promanim_core Catch2::Catch2 nlohmann_json::nlohmann_json Eigen3::Eigen
+target_link_libraries(promanim_tests PRIVATE promanim_allocator promanim_core Catch2::Catch2 nlohmann_json::nlohmann_json Eigen3::Eigen ZLIB::ZLIB
   $<LINK_ONLY:meshoptimizer::meshoptimizer>)
 add_dependencies(promanim_tests promanim promanim-make-rig)
 
@@ -75,4 +75,13 @@ if(NOT PROMANIM_SANITIZE)
   endif()
   set_tests_properties(threejs_in_chromium PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS "clients;browser"
     FIXTURES_REQUIRED client_files)
+  # The watchable review page (--report-media): plays, seeks, and its three.js panel shows the output's
+  # pose at the time shown, against three.js loading the file itself (tests/test_report_media.mjs).
+  if(PROMANIM_NODE)
+    add_test(NAME report_media_in_chromium
+      COMMAND ${PROMANIM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/test_report_media.mjs $<TARGET_FILE:promanim> ${PROJECT_SOURCE_DIR} ${PROMANIM_CLIENT_WORK})
+  else()
+    add_test(NAME report_media_in_chromium COMMAND sh -c "echo 'SKIPPED (tool: node): node is missing'; exit 77")
+  endif()
+  set_tests_properties(report_media_in_chromium PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS "clients;browser")
 endif()

@@ -1,14 +1,18 @@
 // Batch production (docs/batch.md): manifests, shards, SHA-256, side-cars, the runner through the CLI,
-// and the review page's vowel marks.
+// and the review page: its vowel marks, and what the watchable page (--report-media) embeds.
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <fstream>
 #include <set>
 
 #include <nlohmann/json.hpp>
+#include <zlib.h>
 
+#include "promanim/audio.hpp"
 #include "promanim/batch.hpp"
 #include "promanim/error.hpp"
+#include "promanim/report.hpp"
 #include "test_support.hpp"
 
 using namespace promanim;
@@ -366,4 +370,168 @@ TEST_CASE("the report page is self-contained with one vowel mark per vowel", "[b
                                            test::bundled_profile().string(), "-o", (dir / "b.glb").string(), "--report",
                                            audio.string()});
     CHECK(clash.exit_code == 6);
+}
+
+namespace {
+
+// Standard base64 back to bytes, written here rather than taken from promanim (which wrote it).
+std::string from_base64(const std::string& text) {
+    std::string out;
+    std::uint32_t bits = 0;
+    int count = 0;
+    for (char c : text) {
+        int v = c >= 'A' && c <= 'Z' ? c - 'A' : c >= 'a' && c <= 'z' ? c - 'a' + 26 : c >= '0' && c <= '9' ? c - '0' + 52
+              : c == '+' ? 62 : c == '/' ? 63 : -1;
+        if (v < 0) continue;  // padding
+        bits = (bits << 6) | static_cast<std::uint32_t>(v);
+        if ((count += 6) >= 8) {
+            count -= 8;
+            out.push_back(static_cast<char>((bits >> count) & 0xFFu));
+        }
+    }
+    return out;
+}
+
+// The text between `start` (its first occurrence) and the next `end`; empty when absent.
+std::string between(const std::string& text, const std::string& start, const std::string& end) {
+    const std::size_t a = text.find(start);
+    if (a == std::string::npos) return {};
+    const std::size_t b = text.find(end, a + start.size());
+    return b == std::string::npos ? std::string() : text.substr(a + start.size(), b - a - start.size());
+}
+
+// The page's model: base64 of its zlib stream (data-encoding="deflate"), inflated.
+std::string embedded_model(const std::string& html) {
+    const std::size_t tag = html.find("<script type=\"application/octet-stream\" id=\"model\"");
+    if (tag == std::string::npos) return {};
+    const std::size_t open = html.find('>', tag), close = html.find("</script>", tag);
+    if (html.substr(tag, open - tag).find("data-encoding=\"deflate\"") == std::string::npos) return {};
+    const std::string packed = from_base64(html.substr(open + 1, close - open - 1));
+    z_stream z{};
+    if (inflateInit(&z) != Z_OK) return {};
+    std::string out;
+    char chunk[65536];
+    z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(packed.data()));
+    z.avail_in = static_cast<uInt>(packed.size());
+    int status = Z_OK;
+    while (status == Z_OK) {
+        z.next_out = reinterpret_cast<Bytef*>(chunk);
+        z.avail_out = sizeof chunk;
+        status = inflate(&z, Z_NO_FLUSH);
+        out.append(chunk, sizeof chunk - z.avail_out);
+    }
+    inflateEnd(&z);
+    return status == Z_STREAM_END ? out : std::string();
+}
+
+// RMS per 20 ms frame at 16 kHz.
+std::vector<double> frame_rms(const std::vector<float>& s) {
+    std::vector<double> out;
+    for (std::size_t i = 0; i + 320 <= s.size(); i += 320) {
+        double sum = 0;
+        for (std::size_t k = i; k < i + 320; ++k) sum += double(s[k]) * s[k];
+        out.push_back(std::sqrt(sum / 320));
+    }
+    return out;
+}
+
+}  // namespace
+
+TEST_CASE("--report-media: the page embeds the speech as Ogg Vorbis and the output, the same bytes each run", "[batch]") {
+    test::TempDir dir("reportmedia");
+    const fs::path audio = write_speechlike(dir / "a.wav", 150, 4.0);
+    fs::create_directories(dir / "one");
+    fs::create_directories(dir / "two");
+    auto animate = [&](const fs::path& folder, const std::string& output, std::vector<std::string> extra) {
+        std::vector<std::string> args{audio.string(), "--rig", test::bundled_rig().string(), "--profile",
+                                      test::bundled_profile().string(), "-o", (folder / output).string()};
+        args.insert(args.end(), extra.begin(), extra.end());
+        return test::run_promanim(args);
+    };
+    for (const fs::path& folder : {dir / "one", dir / "two"}) {
+        const auto r = animate(folder, "a.glb", {"--report", (folder / "a.html").string(), "--report-media"});
+        INFO(r.err);
+        REQUIRE(r.exit_code == 0);
+    }
+    const std::string html = test::read_text(dir / "one" / "a.html");
+    CHECK(html == test::read_text(dir / "two" / "a.html"));  // deterministic, the Ogg serial number too
+
+    // The model: the output, byte for byte (compressed), with the name of the animation to play.
+    CHECK(embedded_model(html) == test::read_text(dir / "one" / "a.glb"));
+    CHECK_THAT(html, Catch::Contains("data-animation=\"promanim\""));
+
+    // The audio: Ogg Vorbis that decodes to the speech (same length, same loudness contour).
+    const std::string ogg = from_base64(between(html, "<audio id=\"audio\" preload=\"auto\" src=\"data:audio/ogg;base64,", "\""));
+    REQUIRE(ogg.size() > 1000);
+    CHECK(ogg.compare(0, 4, "OggS") == 0);
+    CHECK(ogg.find("\x01vorbis") != std::string::npos);
+    CHECK(ogg.size() < 4.0 * 32000 / 8);  // a small bitrate: under 32 kbit/s
+    {
+        std::ofstream(dir / "embedded.ogg", std::ios::binary) << ogg;
+    }
+    const Audio original = decode_audio(audio, DecodeParams{});
+    const Audio embedded = decode_audio(dir / "embedded.ogg", DecodeParams{});  // libogg checks every page's CRC
+    CHECK(embedded.source.format.find("OGG") != std::string::npos);
+    CHECK(std::fabs(embedded.duration_s() - original.duration_s()) < 0.01);
+    const std::vector<double> a = frame_rms(original.samples), b = frame_rms(embedded.samples);
+    REQUIRE(a.size() > 100);
+    double ab = 0, aa = 0, bb = 0;
+    for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) {
+        ab += a[i] * b[i];
+        aa += a[i] * a[i];
+        bb += b[i] * b[i];
+    }
+    CHECK(ab / std::sqrt(aa * bb) > 0.98);
+    CHECK(std::sqrt(bb / aa) == Approx(1.0).margin(0.2));
+
+    // The 3D panel's three.js when this build carries it, else the page says the panel is unavailable.
+    if (report_threejs_version().empty()) {
+        CHECK(html.find("id=\"three-modules\"") == std::string::npos);
+        CHECK_THAT(html, Catch::Contains("3D panel unavailable: this promanim was built without three.js"));
+    } else {
+        const auto modules = nlohmann::json::parse(between(html, "<script type=\"application/json\" id=\"three-modules\">", "</script>"));
+        CHECK(modules["version"] == report_threejs_version());
+        std::set<std::string> names;
+        for (const auto& m : modules["modules"]) {
+            names.insert(m["name"].get<std::string>());
+            CHECK(from_base64(m["gzip"].get<std::string>()).compare(0, 2, "\x1f\x8b") == 0);  // gzip
+        }
+        CHECK(names == std::set<std::string>{"three.core.js", "three.module.js", "BufferGeometryUtils.js",
+                                              "SkeletonUtils.js", "GLTFLoader.js", "OrbitControls.js"});
+    }
+    // Offline: the only URIs are data: URIs; nothing names a host.
+    CHECK(count(html, "src=") == count(html, "src=\"data:"));
+    CHECK(html.find("https://") == std::string::npos);
+    CHECK(html.find("href=") == std::string::npos);
+
+    // A .gltf output: its side-car buffer is inlined, so the page still holds the whole model.
+    {
+        const auto r = animate(dir / "one", "c.gltf", {"--report", (dir / "one" / "c.html").string(), "--report-media"});
+        INFO(r.err);
+        REQUIRE(r.exit_code == 0);
+        const auto doc = nlohmann::json::parse(embedded_model(test::read_text(dir / "one" / "c.html")));
+        REQUIRE(doc["buffers"].size() == 1);
+        const std::string uri = doc["buffers"][0]["uri"].get<std::string>();
+        const std::string prefix = "data:application/octet-stream;base64,";
+        REQUIRE(uri.compare(0, prefix.size(), prefix) == 0);
+        CHECK(from_base64(uri.substr(prefix.size())) == test::read_text(dir / "one" / "c.bin"));
+    }
+
+    // Opt-in: without --report there is nothing to make watchable (usage error, no output); the
+    // batch's pages stay lane-only unless asked, and --report-media there needs pages.
+    const auto alone = animate(dir, "d.glb", {"--report-media"});
+    CHECK(alone.exit_code == 2);
+    CHECK_THAT(alone.err, Catch::Contains("--report-media") && Catch::Contains("--report"));
+    CHECK(!fs::exists(dir / "d.glb"));
+    auto batch = batch_args({audio}, dir / "batch");
+    CHECK(test::run_promanim([&] { auto b = batch; b.push_back("--report-media"); return b; }()).exit_code == 2);
+    auto lanes = batch;
+    lanes.push_back("--reports");
+    REQUIRE(test::run_promanim(lanes).exit_code == 0);
+    CHECK(test::read_text(dir / "batch" / "a.report.html").find("<audio") == std::string::npos);
+    auto watch = lanes;
+    watch.push_back("--report-media");
+    REQUIRE(test::run_promanim(watch).exit_code == 0);  // the side-car records the change: not up to date
+    CHECK(embedded_model(test::read_text(dir / "batch" / "a.report.html")) ==
+          test::read_text(dir / "batch" / "a.glb"));
 }

@@ -33,7 +33,8 @@ struct RunRequest {
     OutputChoices choices;
     std::optional<std::filesystem::path> tags_out;      // the analysis as JSON (docs/analysis.md)
     std::optional<std::filesystem::path> schedule_out;  // the schedule as JSON (docs/schedule.md)
-    std::optional<std::filesystem::path> report_out;    // the HTML review page (docs/batch.md "Report")
+    std::optional<std::filesystem::path> report_out;    // the HTML review page (docs/batch.md "Review page")
+    bool report_media = false;  // the page embeds the audio and the written model to play (--report-media)
 };
 
 // `promanim bake`: an (edited) schedule instead of audio.

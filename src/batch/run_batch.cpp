@@ -34,6 +34,8 @@ json overrides_json(const RunRequest& r) {
     o["animation_index"] = c.place ? json(*c.place == AnimationPlace::First ? "first" : "last") : json(nullptr);
     o["source_clips"] = c.keep_source_clips ? json(*c.keep_source_clips) : json(nullptr);
     o["textures"] = c.keep_textures;
+    // A review page asked for with and without its media are different pages.
+    if (r.report_out) o["report_media"] = r.report_media;
     return o;
 }
 

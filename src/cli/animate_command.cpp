@@ -70,7 +70,7 @@ struct AnimateOptions {
     double max_audio = 0.0;
     RigLimits rig_limits;
     OutputChoiceOptions choices;
-    bool quiet = false, verbose = false;
+    bool quiet = false, verbose = false, report_media = false;
     CLI::Option* fps_opt = nullptr;
     CLI::Option* seed_opt = nullptr;
     CLI::Option* max_audio_opt = nullptr;
@@ -102,6 +102,9 @@ int animate(const AnimateOptions& o) {
     if (!o.tags_out.empty()) request.tags_out = o.tags_out;
     if (!o.schedule_out.empty()) request.schedule_out = o.schedule_out;
     if (!o.report.empty()) request.report_out = o.report;
+    if (o.report_media && o.report.empty())
+        throw Error(ErrorKind::Usage, "--report-media makes the review page watchable: it needs --report PAGE.html");
+    request.report_media = o.report_media;
 
     print_report(o.output, run_pipeline(request), o.quiet, o.verbose);
     return 0;
@@ -129,6 +132,8 @@ Command add_animate_command(CLI::App& root) {
     root.add_option("--tags-out", o->tags_out, "also write the analysis (vowel stress tags) as JSON");
     root.add_option("--schedule-out", o->schedule_out, "also write the schedule as JSON, to edit and re-bake with `promanim bake`");
     root.add_option("--report", o->report, "also write a self-contained HTML review page of the analysis and schedule");
+    root.add_flag("--report-media", o->report_media,
+                  "make the review page watchable: embed the audio and the written model (play, seek, a 3D panel)");
     root.add_flag("-q,--quiet", o->quiet, "print nothing but errors");
     root.add_flag("-v,--verbose", o->verbose, "print warnings, key counts before/after reduction and stage timings");
     return {&root, [o] { return animate(*o); }};

@@ -28,7 +28,7 @@ struct BatchCliOptions {
     std::uint64_t seed = 0;
     double fps = 0.0;
     bool fail_fast = false, skip_existing = false, force = false, no_manifest = false, reports = false;
-    bool allow_links_outside_rig = false;
+    bool allow_links_outside_rig = false, report_media = false;
     bool machine_readable = false, quiet = false, list = false;
     OutputChoiceOptions choices;
     CLI::Option* jobs_opt = nullptr;
@@ -218,7 +218,15 @@ int batch(const BatchCliOptions& o) {
         std::vector<std::filesystem::path> audio(o.inputs.begin(), o.inputs.end());
         all = jobs_from_audio_files(audio, out_dir, defaults);
     }
-    for (BatchJob& job : all) job.request.rig_limits.allow_links_outside_folder = o.allow_links_outside_rig;
+    bool any_report = false;
+    for (BatchJob& job : all) {
+        job.request.rig_limits.allow_links_outside_folder = o.allow_links_outside_rig;
+        job.request.report_media = o.report_media && job.request.report_out;
+        any_report = any_report || job.request.report_out;
+    }
+    if (o.report_media && !any_report)
+        throw Error(ErrorKind::Usage, "--report-media makes the review pages watchable: it needs --reports, --report-dir "
+                                      "or a report column");
     // Over the whole list, so every shard of a cluster run agrees on it.
     check_distinct_outputs(all);
     const Shard shard = parse_shard(o.shard);
@@ -318,6 +326,8 @@ Command add_batch_command(CLI::App& root) {
         ->default_str("1/1");
     app->add_flag("--reports", o->reports, "write a review page OUT_STEM.report.html beside each output");
     app->add_option("--report-dir", o->report_dir, "write a review page per job into this folder (STEM.report.html)");
+    app->add_flag("--report-media", o->report_media,
+                  "make the review pages watchable: embed each job's audio and output (play, seek, a 3D panel)");
     o->seed_opt = app->add_option("--seed", o->seed, "seed for jobs whose row gives none (default: the profile's)");
     o->fps_opt = app->add_option("--fps", o->fps, "bake rate for jobs whose row gives none")->check(CLI::Range(1.0, 240.0));
     add_output_choice_options(*app, o->choices);

@@ -212,12 +212,19 @@ RunReport run_pipeline(const RunRequest& request) {
     if (request.tags_out)
         write_file_atomically(*request.tags_out, export_tags(analysis, TagFormat::Json, request.audio.filename().string()));
     if (request.schedule_out) write_file_atomically(*request.schedule_out, schedule_to_json(schedule));
-    if (request.report_out)
-        write_file_atomically(*request.report_out,
-                              render_report(audio, analysis, schedule,
-                                            {request.output.filename().string(), request.audio.filename().string(),
-                                             request.rig.filename().string(), request.profile.filename().string(),
-                                             profile.animation.fps, profile.animation.seed}));
+    if (request.report_out) {
+        ReportInfo info{request.output.filename().string(), request.audio.filename().string(),
+                        request.rig.filename().string(), request.profile.filename().string(),
+                        profile.animation.fps, profile.animation.seed, std::nullopt};
+        if (request.report_media) {
+            // The page plays the file as written, read back (a .gltf with its buffers inlined).
+            info.model = read_report_model(request.output);
+            info.model->animation_name = profile.animation.name;
+            const glm::vec3 forward = profile.gaze.forward;
+            info.model->forward = {forward.x, forward.y, forward.z};
+        }
+        write_file_atomically(*request.report_out, render_report(audio, analysis, schedule, info));
+    }
     return report;
 }
 

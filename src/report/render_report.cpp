@@ -1,40 +1,21 @@
 // The review page: SVG drawn here in C++ (so the page needs no script to show anything and the
-// bytes are deterministic), plus a few lines of inline JS for a time cursor and level filters.
+// bytes are deterministic), plus a few lines of inline JS for a time cursor and level filters. The
+// watchable page's player (audio, playhead, seeking, 3D panel) is in report_player.cpp.
 #include "promanim/report.hpp"
 
 #include <algorithm>
 #include <array>
-#include <charconv>
 #include <cmath>
+
+#include "report/report_player.hpp"
+#include "report/report_text.hpp"
 
 namespace promanim {
 
 namespace {
 
-// Locale-independent fixed-point text (DESIGN "Number formatting must not depend on the locale").
-std::string num(double v, int decimals = 1) {
-    if (!std::isfinite(v)) v = 0.0;
-    if (std::fabs(v) < 0.5 * std::pow(10.0, -decimals)) v = 0.0;  // no "-0.0"
-    std::array<char, 64> buf{};
-    const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), v, std::chars_format::fixed, decimals);
-    return std::string(buf.data(), r.ptr);
-}
-
-std::string esc(const std::string& s) {
-    std::string out;
-    out.reserve(s.size());
-    for (char c : s) {
-        switch (c) {
-        case '&': out += "&amp;"; break;
-        case '<': out += "&lt;"; break;
-        case '>': out += "&gt;"; break;
-        case '"': out += "&quot;"; break;
-        case '\'': out += "&#39;"; break;
-        default: out.push_back(c);
-        }
-    }
-    return out;
-}
+using report_page::esc;
+using report_page::num;
 
 // Prominence levels 0..3, light to strong (the paper's Figure 1 marks stressed vowels darker).
 constexpr const char* kLevelColour[4] = {"#c7c7c7", "#8cb8e3", "#f2a541", "#d62728"};
@@ -397,10 +378,9 @@ svg{display:block}
 #cursor{stroke:#000;stroke-width:.8;stroke-dasharray:2 2;pointer-events:none}
 #readout{font-variant-numeric:tabular-nums}
 .hidden{display:none}
-</style>
-</head>
-<body>
 )";
+    if (info.model) html += report_page::player_css();
+    html += "</style>\n</head>\n<body>\n";
     html += "<h1>promanim review: " + esc(info.title) + "</h1>\n";
     html += "<p class=\"meta\">audio <b>" + esc(info.audio_name) + "</b> (" + num(f.duration, 3) + " s) · rig <b>" +
             esc(info.rig_name) + "</b> · profile <b>" + esc(info.profile_name) + "</b> · fps " + num(info.fps, 2) +
@@ -418,8 +398,15 @@ svg{display:block}
                 "\" checked><i style=\"background:" + kLevelColour[l] + "\"></i>level " + std::to_string(l) +
                 "</label></span>";
     html += " <span id=\"readout\">t = –</span></p>\n";
-    html += "<p class=\"note\">Hover a mark for its details. The audio itself is not embedded in this page (it would "
-            "make it too big); open " + esc(info.audio_name) + " beside it to listen.</p>\n";
+    if (info.model) {
+        html += "<p class=\"note\">Hover a mark for its details. Press play (or the space bar) to hear the speech and "
+                "watch " + esc(info.model->name) + " move with it; click the lanes to go to that moment.</p>\n";
+        html += report_page::player_panel(f.duration);
+    } else {
+        html += "<p class=\"note\">Hover a mark for its details. The audio itself is not embedded in this page (it "
+                "would make it too big; --report-media embeds it with the animated character); open " +
+                esc(info.audio_name) + " beside it to listen.</p>\n";
+    }
     html += "<div class=\"scroll\"><svg id=\"timeline\" xmlns=\"http://www.w3.org/2000/svg\" width=\"" + num(f.width(), 0) +
             "\" height=\"" + num(height, 0) + "\" viewBox=\"0 0 " + num(f.width(), 0) + " " + num(height, 0) +
             "\" data-duration=\"" + num(f.duration, 6) + "\" data-left=\"" + num(kLeft, 1) + "\" data-plot-width=\"" +
@@ -427,7 +414,11 @@ svg{display:block}
     html += axis_svg.body();
     html += svg.body();
     html += "<line id=\"cursor\" class=\"hidden\" x1=\"0\" y1=\"18\" x2=\"0\" y2=\"" + num(height - 4) + "\"/>\n";
+    if (info.model)
+        html += "<line id=\"playhead\" x1=\"" + num(kLeft) + "\" y1=\"18\" x2=\"" + num(kLeft) + "\" y2=\"" +
+                num(height - 4) + "\"/>\n";
     html += "</svg></div>\n";
+    if (info.model) html += "</div>\n" + report_page::player_media(audio, *info.model);
     html += R"(<script>
 "use strict";
 (function () {
@@ -452,9 +443,9 @@ svg{display:block}
   }
 })();
 </script>
-</body>
-</html>
 )";
+    if (info.model) html += report_page::player_script();
+    html += "</body>\n</html>\n";
     return html;
 }
 

@@ -437,7 +437,7 @@ std::vector<double> frame_rms(const std::vector<float>& s) {
 
 }  // namespace
 
-TEST_CASE("--report-media: the page embeds the speech as Ogg Vorbis and the output, the same bytes each run", "[batch]") {
+TEST_CASE("the watchable report page (--report-media) embeds the speech as Ogg Vorbis and the output in the same bytes each run", "[batch]") {
     test::TempDir dir("reportmedia");
     const fs::path audio = write_speechlike(dir / "a.wav", 150, 4.0);
     fs::create_directories(dir / "one");
@@ -465,7 +465,7 @@ TEST_CASE("--report-media: the page embeds the speech as Ogg Vorbis and the outp
     REQUIRE(ogg.size() > 1000);
     CHECK(ogg.compare(0, 4, "OggS") == 0);
     CHECK(ogg.find("\x01vorbis") != std::string::npos);
-    CHECK(ogg.size() < 4.0 * 32000 / 8);  // a small bitrate: under 32 kbit/s
+    CHECK(ogg.size() < std::size_t{4 * 32000 / 8});  // a small bitrate: under 32 kbit/s over 4 s
     {
         std::ofstream(dir / "embedded.ogg", std::ios::binary) << ogg;
     }
@@ -519,12 +519,14 @@ TEST_CASE("--report-media: the page embeds the speech as Ogg Vorbis and the outp
 
     // Opt-in: without --report there is nothing to make watchable (usage error, no output); the
     // batch's pages stay lane-only unless asked, and --report-media there needs pages.
-    const auto alone = animate(dir, "d.glb", {"--report-media"});
+    const auto alone = animate(dir.path(), "d.glb", {"--report-media"});
     CHECK(alone.exit_code == 2);
     CHECK_THAT(alone.err, Catch::Contains("--report-media") && Catch::Contains("--report"));
     CHECK(!fs::exists(dir / "d.glb"));
     auto batch = batch_args({audio}, dir / "batch");
-    CHECK(test::run_promanim([&] { auto b = batch; b.push_back("--report-media"); return b; }()).exit_code == 2);
+    auto unasked = batch;
+    unasked.push_back("--report-media");
+    CHECK(test::run_promanim(unasked).exit_code == 2);
     auto lanes = batch;
     lanes.push_back("--reports");
     REQUIRE(test::run_promanim(lanes).exit_code == 0);

@@ -48,7 +48,7 @@ std::string render_report(const Audio& audio, const SpeechAnalysis& analysis, co
 
 // The embedded speech: mono Ogg Vorbis at the analysis rate, at most kReportAudioMaxRateHz, written
 // by libsndfile at VBR quality kReportVorbisQuality (the lowest: about 18 kbit/s for 16 kHz speech,
-// 130 KB a minute). Same samples, same bytes. Throws Error(Output) when libsndfile cannot encode.
+// 135 KB a minute). Same samples, same bytes. Throws Error(Output) when libsndfile cannot encode.
 inline constexpr int kReportAudioMaxRateHz = 22050;
 inline constexpr double kReportVorbisQuality = 0.0;
 std::string encode_report_audio(const Audio& audio);

@@ -24,7 +24,7 @@ struct EmbeddedModule {
 struct ThreeBundle {
     const char* version;  // three's package.json version, e.g. "0.187.0"
     const EmbeddedModule* modules;
-    std::size_t count;    // the last two are GLTFLoader and OrbitControls, which the page imports
+    std::size_t count;    // the page imports three.module.js, GLTFLoader.js and OrbitControls.js by name
 };
 
 // nullptr when promanim was built without node_modules/three.

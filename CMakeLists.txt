@@ -29,6 +29,8 @@ pkg_check_modules(NETTLE REQUIRED IMPORTED_TARGET nettle)
 if(NOT PROMANIM_SANITIZE AND NOT PROMANIM_FUZZ)
   find_package(mimalloc 2.0 REQUIRED CONFIG)
 endif()
+# zlib1g-dev: the watchable review page (--report-media) embeds the model deflate-compressed.
+find_package(ZLIB REQUIRED)
 
 # Warnings apply to the project's own code only; third-party headers are included as SYSTEM.
 set(PROMANIM_WARNINGS -Wall -Wextra -Wshadow -Wpedantic -Wconversion -Wno-sign-conversion

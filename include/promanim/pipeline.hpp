@@ -37,6 +37,8 @@ struct RunRequest {
     // A VRM animation (.vrma) beside the output; an output ending in .vrma is written as one instead of
     // a glTF. Either needs a VRM avatar as the rig (Error(Rig) otherwise, before any work is done).
     std::optional<std::filesystem::path> vrma_out;
+    std::optional<std::filesystem::path> report_out;    // the HTML review page (docs/batch.md "Review page")
+    bool report_media = false;  // the page embeds the audio and the written model to play (--report-media)
 };
 
 // `promanim bake`: an (edited) schedule instead of audio.

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <numbers>
 #include <set>
 #include <sstream>
@@ -11,6 +12,7 @@
 
 #include "common/random.hpp"
 #include "promanim/analysis.hpp"
+#include "promanim/audio.hpp"
 #include "promanim/profile.hpp"
 #include "promanim/rig.hpp"
 #include "promanim/schedule.hpp"
@@ -800,4 +802,113 @@ TEST_CASE("noise and a hum without speech keep the mouth shut", "[schedule]") {
         const Contour open = schedule_jaw(s, paper);
         CHECK(*std::max_element(open.values.begin(), open.values.end()) > 0.5f);
     }
+}
+
+namespace {
+
+SpeechAnalysis analyse_file(const std::filesystem::path& wav) {
+    DecodeParams decode;
+    return analyse_speech(decode_audio(wav, decode), AnalysisParams{});
+}
+
+// A truth phone that is silence: ARPAbet/Festival pau, sil, h#, eSpeak's _, _:, _!.
+bool is_pause(const std::string& phone) {
+    return phone == "pau" || phone == "sil" || phone == "SIL" || phone == "h#" || (!phone.empty() && phone[0] == '_');
+}
+
+}  // namespace
+
+TEST_CASE("a noise-only file made by sox keeps the mouth shut", "[schedule]") {
+    // Issue 13: openness < 0.05 in at least 95 % of the frames of a noise-only file. Brown noise is
+    // loud in the low band, like a voice bar or a murmur, and white noise is loud in the high band,
+    // like frication: neither has a voiced vowel, so the mouth stays shut.
+    PROMANIM_REQUIRE_TOOL("sox");
+    test::TempDir dir("lipsync-noise");
+    for (const char* colour : {"brownnoise", "whitenoise", "pinknoise"}) {
+        INFO(colour);
+        const auto wav = dir / (std::string(colour) + ".wav");
+        const auto r = test::run_program({"sox", "-R", "-n", "-r", "16000", "-b", "16", wav.string(), "synth", "5", colour, "vol", "0.3"});
+        REQUIRE(r.exit_code == 0);
+        const Contour jaw = schedule_jaw(analyse_file(wav), LipSyncParams{});
+        REQUIRE(jaw.values.size() >= 490);
+        const auto shut = std::count_if(jaw.values.begin(), jaw.values.end(), [](float v) { return v < 0.05f; });
+        INFO(shut << " of " << jaw.values.size() << " frames shut");
+        CHECK(static_cast<double>(shut) >= 0.95 * static_cast<double>(jaw.values.size()));
+    }
+}
+
+TEST_CASE("pauses of the dev corpus keep the mouth shut and noise under speech opens it no more often", "[schedule][corpus]") {
+    PROMANIM_REQUIRE_SHARED();
+    const auto corpus = *test::shared_dir() / "corpus-dev";
+    if (!std::filesystem::exists(corpus / "slt_s02__snr10.wav"))
+        PROMANIM_SKIP(test::Absent::shared_data, "corpus-dev", "the dev corpus is not in ../shared");
+    // Every truth pause longer than 300 ms of every utterance: frames at least 50 ms inside it (the
+    // jaw takes that long to close after the voice stops and opens that long before it starts, as a
+    // speaker's does; the 25 ms smoothing sigma) must be below 5 % open in at least 95 % of the frames.
+    std::size_t inside = 0, shut = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(corpus)) {
+        const auto path = entry.path();
+        if (path.extension() != ".json" || path.string().find(".praat.") != std::string::npos) continue;
+        const auto wav = std::filesystem::path(path).replace_extension(".wav");
+        if (!std::filesystem::exists(wav)) continue;
+        std::ifstream in(path);
+        const auto truth = nlohmann::json::parse(in);
+        if (!truth.contains("phones")) continue;
+        std::vector<std::pair<double, double>> pauses;
+        for (const auto& ph : truth["phones"]) {
+            const double start = ph["start"].get<double>(), end = ph["end"].get<double>();
+            if (is_pause(ph["phone"].get<std::string>()) && end - start > 0.3) pauses.emplace_back(start, end);
+        }
+        if (pauses.empty()) continue;
+        const Contour jaw = schedule_jaw(analyse_file(wav), LipSyncParams{});
+        for (const auto& [start, end] : pauses)
+            for (double t = start + 0.05; t < end - 0.05; t += 0.01) {
+                ++inside;
+                shut += jaw.sample(t) < 0.05f;
+            }
+    }
+    INFO(shut << " of " << inside << " pause frames shut");
+    REQUIRE(inside >= 50);
+    CHECK(static_cast<double>(shut) >= 0.95 * static_cast<double>(inside));
+
+    // White noise at 20 and 10 dB SNR under slt_s02: the mouth opens (above 5 %) on no more frames
+    // than on the clean recording.
+    auto open_frames = [&](const char* name) {
+        const Contour jaw = schedule_jaw(analyse_file(corpus / name), LipSyncParams{});
+        return std::count_if(jaw.values.begin(), jaw.values.end(), [](float v) { return v > 0.05f; });
+    };
+    const auto clean = open_frames("slt_s02.wav");
+    CHECK(clean > 100);
+    for (const char* noisy : {"slt_s02__snr20.wav", "slt_s02__snr10.wav"}) {
+        INFO(noisy << " opens " << open_frames(noisy) << " frames, the clean one " << clean);
+        CHECK(open_frames(noisy) <= clean);
+    }
+}
+
+// Other languages (issue 13: the acoustic source is language independent). French, German and
+// Spanish sentences are synthesised by libespeak-ng with the phone truth from its own phoneme events
+// (scripts/espeak_phone_truth.py) and scored by lipsync_score.py like the dev corpus. Regression
+// pins of the measured figures, not the goals: the issue asks closure >= 0.80 and chatter <= 0.15,
+// and closure is not there yet (docs/scheduler.md "Lip sync").
+TEST_CASE("lip sync in other languages: espeak-ng speech with its phone truth", "[schedule][corpus]") {
+    PROMANIM_REQUIRE_SHARED();
+    PROMANIM_REQUIRE_TOOL("python3");
+    PROMANIM_REQUIRE_TOOL("espeak-ng");
+    const auto scorer = *test::shared_dir() / "corpus-dev" / "lipsync_score.py";
+    if (!std::filesystem::exists(scorer)) PROMANIM_SKIP(test::Absent::shared_data, "corpus-dev/lipsync_score.py", "the scorer is not in ../shared");
+    test::TempDir dir("lipsync-languages");
+    const auto made = test::run_program({"python3", (test::source_dir() / "scripts" / "espeak_phone_truth.py").string(),
+                                         dir.path().string(), "--voices", "fr,de,es"});
+    INFO(made.out << made.err);
+    REQUIRE(made.exit_code == 0);
+    const auto r = test::run_program({"python3", scorer.string(), "promanim", PROMANIM_EXE, test::bundled_rig().string(),
+                                      test::bundled_profile().string(), dir.path().string()});
+    INFO(r.out << r.err);
+    REQUIRE(r.exit_code == 0);
+    const auto s = nlohmann::json::parse(r.out.substr(r.out.rfind('{')));
+    WARN("lipsync_score.py (espeak-ng fr, de, es): " << s.dump());
+    CHECK(s["files"].get<int>() == 12);
+    CHECK(s["closures"].get<int>() >= 40);
+    CHECK(s["closure"].get<double>() >= 0.75);  // regression pin: measured MEASURED_LANG_CLOSURE
+    CHECK(s["chatter"].get<double>() <= 0.15);  // the issue's limit, met
 }

@@ -160,6 +160,8 @@ struct MouthParams {
     double amount = 0.5;              // shape weight at a level-3 vowel; [0, 1]
     bool scale_by_prominence = true;  // level 0 gets a third of it, level 3 all of it
     bool visemes = true;              // pick aa/E/I/O/U from the formants when the rig has them
+    double anticipation_ms = 100.0;   // a vowel's shape starts forming this long before its onset (across the
+                                      // consonants before it), never before the previous vowel's peak; [0, 400] ms
 };
 
 struct GazePoint {
@@ -209,10 +211,10 @@ struct LipSyncParams {
     double stop_gap_db = 22.0;        // broadband level this far below the nearby vowel: a stop closure (lips shut); [5, 60] dB
     double consonant_db = 10.0;       // first-formant band this far below the nearby vowel's: a consonant; [3, 40] dB
     double murmur_db = 8.0;           // low-over-mid balance this far above the nearby vowel's: a nasal murmur or voice bar; [0, 40] dB
-    double labial_upper_db = -9.0;    // a murmur whose 2-3 kHz band is at most this over the first-formant band
+    double labial_upper_db = -12.0;   // a murmur whose 2-3 kHz band is at most this over the first-formant band
                                       // is bilabial (/m/, /b/: lips shut), else alveolar (/n/); [-40, 20] dB
     double fricative_db = 0.0;        // high band over the first-formant band at or above this: frication; [-30, 40] dB
-    double lingual_burst_db = 6.0;    // a closure released into a burst whose high or 2-3 kHz band is at least this
+    double lingual_burst_db = 9.0;    // a closure released into a burst whose high or 2-3 kHz band is at least this
                                       // over its first-formant band is /t d k g/: no lip closure; [-40, 40] dB
     double sibilant_db = 12.0;        // frication at least this far over it is a sibilant (SS), weaker is FF; [-30, 60] dB
     double consonant_open = 0.25;     // openness of the jaw on frication and alveolar murmur (teeth apart); [0.15, 1]
@@ -221,7 +223,15 @@ struct LipSyncParams {
     double release_ms = 15.0;         // and are open again this long after its release; [0, 200] ms
     double close_vowel_f1_hz = 300.0; // F1 of a close vowel (/i/, /u/), opened close_vowel_open; [150, 600] Hz
     double open_vowel_f1_hz = 800.0;  // F1 of an open vowel (/a/), opened fully; [close_vowel_f1_hz + 100, 1200] Hz
-    double close_vowel_open = 0.45;   // jaw openness of a close vowel relative to an open one; [0.1, 1]
+    double close_vowel_open = 0.3;    // jaw openness of a close vowel relative to an open one; [0.1, 1]
+    double noise_percentile = 0.02;   // each band's steady noise floor is its level at this quantile of the
+                                      // file's frames, subtracted (in power) before consonants are read; [0, 0.5], 0 = off
+    double noise_gate_db = 3.0;       // the jaw stays shut below the level noise floor (same quantile) plus this; [0, 40] dB
+    double vowel_core_db = 9.0;       // a frame inside a detected vowel within this of the nearby vowel's level is
+                                      // vowel, never a consonant or a burst (/i/'s weak F1 band); [0, 40] dB, 0 = off
+    double min_shape_ms = 60.0;       // consonant shapes (FF, SS, nn) are held at least this long; [0, 300] ms
+    double max_jaw_speed = 40.0;      // openness per second the jaw can change by: larger jumps pass through
+                                      // in-between heights; [2, 1000] /s
 };
 
 enum class BlinkInterval { IType, Normal, JType };

@@ -411,6 +411,20 @@ std::vector<KeySpec> make_schema() {
     lips("open_vowel_f1_hz", &LipSyncParams::open_vowel_f1_hz, "Hz", 250, 1200, "F1 of an open vowel (/a/): the jaw opens fully");
     lips("close_vowel_open", &LipSyncParams::close_vowel_open, "", 0.1, 1,
          "jaw openness of a close vowel relative to an open one (vowel height from F1; 1 = off)");
+    lips("noise_percentile", &LipSyncParams::noise_percentile, "", 0, 0.5,
+         "each band's steady noise floor, its level at this quantile of the file's frames, is subtracted (in power) before "
+         "the consonants are read, so noise under speech does not look like frication (0 = off; acoustic)");
+    lips("noise_gate_db", &LipSyncParams::noise_gate_db, "dB", 0, 40,
+         "the jaw stays shut below the broadband noise floor (its level at noise_percentile) plus this, so noise under "
+         "speech does not open the mouth more often than the clean speech would (acoustic)");
+    lips("vowel_core_db", &LipSyncParams::vowel_core_db, "dB", 0, 40,
+         "a frame inside a detected vowel and within this of the nearby vowel's level is vowel: never a consonant or a burst "
+         "(a close vowel's weak 700-1300 Hz band and bright upper bands would look like frication; 0 = off; acoustic)");
+    lips("min_shape_ms", &LipSyncParams::min_shape_ms, "ms", 0, 300,
+         "consonant mouth shapes (FF, SS, nn) are held at least this long, centred on the consonant (shorter ones flicker)");
+    lips("max_jaw_speed", &LipSyncParams::max_jaw_speed, "1/s", 2, 1000,
+         "openness per second the jaw can change by: a larger jump (shut to wide open) passes through in-between heights; "
+         "the limit only lowers the curve, so closures stay shut");
 
     boolean("blinks.enabled", [](Profile& p) -> bool& { return p.blinks.enabled; }, "add spontaneous blinks");
     num("blinks.rate_per_min", [](Profile& p) -> double& { return p.blinks.rate_per_min; }, "blinks/min", 1, 60,
@@ -603,6 +617,9 @@ std::vector<KeySpec> make_schema() {
             "level 0 vowels get a third of the amount, level 3 all of it");
     boolean("mouth.visemes", [](Profile& p) -> bool& { return p.mouth.visemes; },
             "choose aa/E/I/O/U from the vowel's formants when controllers.viseme_* are set (beyond the paper)");
+    num("mouth.anticipation_ms", [](Profile& p) -> double& { return p.mouth.anticipation_ms; }, "ms", 0, 400,
+        "a vowel's shape starts forming this long before its onset, across the consonants before it (coarticulation: "
+        "lips round for /u/ during the consonant), never before the previous vowel's peak");
 
     boolean("gaze.enabled", [](Profile& p) -> bool& { return p.gaze.enabled; }, "shift the gaze between focus points (section 5.3)");
     num("gaze.root_amount", [](Profile& p) -> double& { return p.gaze.root_amount; }, "", 0, 1,

@@ -118,10 +118,15 @@ std::vector<BrowEvent> schedule_brows(const SpeechAnalysis& analysis, const Brow
 std::vector<MouthEvent> schedule_mouth(const SpeechAnalysis& analysis, const MouthParams& p, bool have_visemes) {
     std::vector<MouthEvent> out;
     if (!p.enabled) return out;
-    for (const Vowel& v : analysis.vowels) {
+    const double lead = p.anticipation_ms / 1000.0;
+    for (std::size_t k = 0; k < analysis.vowels.size(); ++k) {
+        const Vowel& v = analysis.vowels[k];
         MouthEvent e;
-        // Lips anticipate the vowel slightly and relax after it.
-        e.start_s = std::max(0.0, v.onset_s - 0.04);
+        // Coarticulation: the lips take the vowel's shape during the consonants before it (they round
+        // for /u/ through /st/ in "stoop"), from anticipation_ms before its onset but not before the
+        // previous vowel's peak, which still owns the mouth until then; they relax after it.
+        e.start_s = std::max(0.0, v.onset_s - lead);
+        if (k > 0) e.start_s = std::max(e.start_s, std::min(analysis.vowels[k - 1].peak_s, v.onset_s));
         e.peak_s = std::clamp(v.peak_s, e.start_s + 0.01, analysis.duration_s);
         e.end_s = std::min(analysis.duration_s, std::max(v.offset_s + 0.06, e.peak_s + 0.02));
         if (e.end_s <= e.peak_s) continue;

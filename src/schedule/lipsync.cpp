@@ -118,14 +118,36 @@ const char* shape_of(Frame f) {
 }
 
 // The amplitude map of steps a-b, before smoothing.
-std::vector<float> amplitude_open(const std::vector<float>& level, const LipSyncParams& params) {
+std::vector<float> amplitude_open(const std::vector<float>& level, const LipSyncParams& params, double noise_floor_db = -1e9) {
     const double loud = percentile(level, 0.95);
-    // The absolute floor keeps a silent file (whose "loud speech" is silence) from opening the mouth.
-    const double gate = std::max(loud + params.gate_db, params.silence_floor_db);
+    // The absolute floor keeps a silent file (whose "loud speech" is silence) from opening the mouth;
+    // the noise floor keeps steady noise under speech from opening it.
+    const double gate = std::max({loud + params.gate_db, params.silence_floor_db, noise_floor_db});
     std::vector<float> open(level.size());
     for (std::size_t i = 0; i < level.size(); ++i)
         open[i] = static_cast<float>(std::clamp((level[i] - gate) / params.range_db, 0.0, 1.0));
     return open;
+}
+
+// A band's steady noise (the degraded copies' white noise, a fan) sits under every frame: its floor,
+// the level at quantile q of the file's frames (pauses), is taken off in power, so a murmur under
+// noise keeps its shape instead of looking like frication. Clean speech has digital or near-silent
+// pauses, whose floor is far below every speech frame: nothing changes there.
+std::vector<float> without_noise_floor(const std::vector<float>& db, double q) {
+    if (q <= 0.0 || db.empty()) return db;
+    const double floor_power = std::pow(10.0, percentile(db, q) / 10.0);
+    std::vector<float> out(db.size());
+    for (std::size_t i = 0; i < db.size(); ++i)
+        out[i] = static_cast<float>(std::max(-120.0, 10.0 * std::log10(std::max(std::pow(10.0, db[i] / 10.0) - floor_power, 1e-12))));
+    return out;
+}
+
+// In-between heights on large jumps (Rhubarb's tweening idea, done on a continuous curve): no frame
+// may differ from its neighbour by more than `step`. Forward and backward passes that only lower
+// values, so a closure stays shut and its edges become ramps instead of cuts.
+void limit_speed(std::vector<float>& open, double step) {
+    for (std::size_t i = 1; i < open.size(); ++i) open[i] = std::min<float>(open[i], static_cast<float>(open[i - 1] + step));
+    for (std::size_t i = open.size(); i-- > 1;) open[i - 1] = std::min<float>(open[i - 1], static_cast<float>(open[i] + step));
 }
 
 void apply_deadband(std::vector<float>& open, double floor) {
@@ -142,20 +164,28 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
     Contour& jaw = out.jaw_open;
     jaw.start_s = analysis.rms_db.start_s;
     jaw.step_s = analysis.rms_db.step_s;
-    const std::vector<float>& level = analysis.rms_db.values;
-    if (level.empty()) return out;
-    std::vector<float> open = amplitude_open(level, params);
+    if (analysis.rms_db.values.empty()) return out;
     const double sigma = params.smoothing_ms / 1000.0 / jaw.step_s;
-    const BandLevels& b = analysis.bands;
-    const std::size_t n = level.size();
-    const bool acoustic = params.source == LipSyncSource::Acoustic && b.mid_db.values.size() == n &&
-                          b.low_db.values.size() == n && b.upper_db.values.size() == n && b.high_db.values.size() == n;
+    const BandLevels& bands = analysis.bands;
+    const std::size_t n = analysis.rms_db.values.size();
+    const bool acoustic = params.source == LipSyncSource::Acoustic && bands.mid_db.values.size() == n &&
+                          bands.low_db.values.size() == n && bands.upper_db.values.size() == n && bands.high_db.values.size() == n;
     if (!acoustic) {
+        std::vector<float> open = amplitude_open(analysis.rms_db.values, params);
         open = gaussian_smooth(open, sigma);
         apply_deadband(open, params.min_open);
         jaw.values = std::move(open);
         return out;
     }
+    const std::vector<float> level = without_noise_floor(analysis.rms_db.values, params.noise_percentile);
+    struct {
+        std::vector<float> low, mid, upper, high;
+    } bv{without_noise_floor(bands.low_db.values, params.noise_percentile), without_noise_floor(bands.mid_db.values, params.noise_percentile),
+         without_noise_floor(bands.upper_db.values, params.noise_percentile), without_noise_floor(bands.high_db.values, params.noise_percentile)};
+    const double noise_floor_db = params.noise_percentile > 0.0
+                                      ? percentile(analysis.rms_db.values, params.noise_percentile) + params.noise_gate_db
+                                      : -1e9;
+    std::vector<float> open = amplitude_open(level, params, noise_floor_db);
 
     // Speech has vowels (voiced, found by the analysis): sound farther than vowel_reach_ms from every
     // vowel is noise, breath or a hum, and keeps the mouth shut. A noise-only file has no vowels at all.
@@ -172,23 +202,33 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
     const std::vector<float> height = vowel_height(analysis, params, jaw, n);
     const auto radius = static_cast<std::size_t>(std::llround(params.local_ms / 1000.0 / jaw.step_s));
     const std::vector<float> level_near = running_max(level, radius);
-    const std::vector<float> mid_near = running_max(b.mid_db.values, radius);
+    const std::vector<float> mid_near = running_max(bv.mid, radius);
     // Spectral balance of the nearby vowel: the lowest low-over-mid balance within the window (a vowel
     // has its first formant in the mid band). A murmur is a frame whose balance has moved to the low
     // band against it, so a voice that is low-heavy throughout (a hum, a tone) is not a murmur.
     std::vector<float> negative_balance(n);
-    for (std::size_t i = 0; i < n; ++i) negative_balance[i] = b.mid_db.values[i] - b.low_db.values[i];
+    for (std::size_t i = 0; i < n; ++i) negative_balance[i] = bv.mid[i] - bv.low[i];
     const std::vector<float> balance_near = running_max(negative_balance, radius);  // = -(lowest low - mid)
 
+    // The core of a detected vowel (inside it, within vowel_core_db of the nearby vowel's level) is
+    // vowel whatever its spectrum: a close front vowel (/i/) has a weak 700-1300 Hz band and bright
+    // upper bands, which alone would read as frication or as a stop's burst.
+    std::vector<char> vowel_core(n, 0);
+    if (params.vowel_core_db > 0.0)
+        for (const Vowel& v : analysis.vowels) {
+            const auto first = static_cast<std::size_t>(std::max(0.0, std::ceil((v.onset_s - jaw.start_s) / jaw.step_s)));
+            for (std::size_t i = first; i < n && jaw.time_at(i) <= v.offset_s; ++i)
+                vowel_core[i] = level_near[i] - level[i] < params.vowel_core_db;
+        }
     // Step 2: what each frame's spectrum says the mouth is doing. Only frames the amplitude map opens
     // are classified: silence is closed already.
     std::vector<Frame> kind(n, Frame::Open);
     for (std::size_t i = 0; i < n; ++i) {
-        if (open[i] <= 0.0f) continue;
-        const double mid = b.mid_db.values[i];
+        if (open[i] <= 0.0f || vowel_core[i]) continue;
+        const double mid = bv.mid[i];
         const bool gap = level_near[i] - level[i] >= params.stop_gap_db;
         if (!gap && mid_near[i] - mid < params.consonant_db) continue;  // a vowel or an approximant
-        const double high = b.high_db.values[i] - mid, low = b.low_db.values[i] - mid, upper = b.upper_db.values[i] - mid;
+        const double high = bv.high[i] - mid, low = bv.low[i] - mid, upper = bv.upper[i] - mid;
         // Frication first: a burst's aspiration is quiet too, but the lips are open by then.
         if (high >= params.fricative_db) kind[i] = high >= params.sibilant_db ? Frame::Sibilant : Frame::Labiodental;
         else if (gap) kind[i] = Frame::Closed;
@@ -211,13 +251,20 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
         if (kind[i] != Frame::Closed) { ++i; continue; }
         std::size_t j = i + 1;
         while (j < n && (kind[j] == Frame::Closed || (j + 1 < n && kind[j + 1] == Frame::Closed))) ++j;
-        const double release = jaw.time_at(j);
+        // Frame j is the first whose level came back; frame j - 1's window (the RMS window is 30 ms,
+        // the band levels' 20 ms) was still closed, so the burst is most likely half a hop after
+        // frame j's time, not at it.
+        const double release = jaw.time_at(j) + 0.5 * jaw.step_s;
         // A stop released with a burst that is loud in the high bands was made by the tongue (/t d k
         // g/: alveolar and velar bursts are compact or high, a bilabial burst is weak and flat): the
         // teeth come together, the lips stay apart.
+        // The burst is what follows the release before the vowel: the search stops at the first frame
+        // whose first-formant band is back (the vowel, or a nasal's vowel with no burst at all).
         double burst = -1e9;
-        for (std::size_t k = j; k < std::min(n, j + 3); ++k)
-            burst = std::max<double>(burst, std::max(b.high_db.values[k], b.upper_db.values[k]) - b.mid_db.values[k]);
+        for (std::size_t k = j; k < std::min(n, j + 3); ++k) {
+            if (vowel_core[k] || mid_near[k] - bv.mid[k] < params.consonant_db) break;
+            burst = std::max<double>(burst, std::max(bv.high[k], bv.upper[k]) - bv.mid[k]);
+        }
         if (burst >= params.lingual_burst_db) {
             for (std::size_t k = i; k < j; ++k) kind[k] = Frame::Alveolar;
             i = j;
@@ -225,7 +272,11 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
         }
         // Too short to be a closure a viewer sees, unless it is held to the minimum: a stop closure or
         // murmur of one frame is noise; two frames (20 ms) is the shortest /b/ in running speech.
-        if (j - i >= 2) {
+        // A frame below the gate inside the run is a whole window of silence: the closure is real
+        // even when the run is one frame (eSpeak's and careful speakers' voiceless stops).
+        bool silent = false;
+        for (std::size_t k = i; k < j && !silent; ++k) silent = open[k] <= 0.0f;
+        if (j - i >= 2 || silent) {
             const double close = std::max(0.0, std::min(jaw.time_at(i), release - min_closure));
             if (!closures.empty() && close <= closures.back().second) closures.back().second = release;
             else closures.emplace_back(close, release);
@@ -268,11 +319,15 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
         std::size_t j = i + 1;
         while (j < n && kind[j] == k) ++j;
         if (k != Frame::Open && k != Frame::Closed && j - i >= 2) {
+            // Held at least min_shape_ms, centred on the run: a shorter shape flickers (Rhubarb's
+            // timing optimisation holds shapes 70 ms for the same reason).
+            const double centre = 0.5 * (jaw.time_at(i) + jaw.time_at(j - 1));
+            const double half = 0.5 * std::max(jaw.time_at(j - 1) - jaw.time_at(i), params.min_shape_ms / 1000.0);
             MouthEvent e;
-            e.start_s = std::max(0.0, jaw.time_at(i) - release_s);
-            e.peak_s = jaw.time_at(i);
-            e.release_s = jaw.time_at(j - 1);
-            e.end_s = std::min(analysis.duration_s, jaw.time_at(j - 1) + release_s);
+            e.peak_s = std::max(0.0, centre - half);
+            e.release_s = std::min(analysis.duration_s, centre + half);
+            e.start_s = std::max(0.0, e.peak_s - release_s);
+            e.end_s = std::min(analysis.duration_s, e.release_s + release_s);
             e.shape = shape_of(k);
             if (e.start_s < e.peak_s && e.release_s < e.end_s) out.consonants.push_back(e);
         }
@@ -280,6 +335,7 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
     }
     std::sort(out.consonants.begin(), out.consonants.end(),
               [](const MouthEvent& x, const MouthEvent& y) { return x.start_s < y.start_s; });
+    limit_speed(open, params.max_jaw_speed * jaw.step_s);
     apply_deadband(open, params.min_open);
     jaw.values = std::move(open);
     return out;

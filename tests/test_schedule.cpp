@@ -770,13 +770,15 @@ TEST_CASE("lip sync on the dev corpus: regression pins of lipsync_score.py", "[s
     const auto line = r.out.substr(r.out.rfind('{'));
     const auto s = nlohmann::json::parse(line);
     WARN("lipsync_score.py (dev corpus): " << line);
-    const double regression_pin_closure = 0.73, regression_pin_open_in_closure = 0.15, regression_pin_chatter = 0.15,
-                 regression_pin_r = 0.63, regression_pin_vowel_open = 0.22;
-    CHECK(s["closure"].get<double>() >= regression_pin_closure);                  // measured 0.753 (amplitude only: 0.148)
-    CHECK(s["open_in_closure"].get<double>() <= regression_pin_open_in_closure);  // measured 0.132 (0.595)
-    CHECK(s["chatter"].get<double>() <= regression_pin_chatter);                  // measured 0.128 (0.003)
-    CHECK(s["r"].get<double>() >= regression_pin_r);                              // measured 0.649 (0.516)
-    CHECK(s["vowel_open"].get<double>() >= regression_pin_vowel_open);            // measured 0.244 (0.016)
+    const double regression_pin_closure = 0.78, regression_pin_open_in_closure = 0.14, regression_pin_chatter = 0.15,
+                 regression_pin_r = 0.63, regression_pin_vowel_open = 0.19;
+    // Measured with the defaults chosen by scripts/cross_validate_lipsync.py (before: 0.753, 0.132,
+    // 0.128, 0.649, 0.244; the paper's amplitude jaw: 0.148, 0.595, 0.003, 0.516, 0.016).
+    CHECK(s["closure"].get<double>() >= regression_pin_closure);                  // measured 0.815
+    CHECK(s["open_in_closure"].get<double>() <= regression_pin_open_in_closure);  // measured 0.123
+    CHECK(s["chatter"].get<double>() <= regression_pin_chatter);                  // measured 0.125
+    CHECK(s["r"].get<double>() >= regression_pin_r);                              // measured 0.656
+    CHECK(s["vowel_open"].get<double>() >= regression_pin_vowel_open);            // measured 0.208
 }
 
 TEST_CASE("noise and a hum without speech keep the mouth shut", "[schedule]") {
@@ -887,9 +889,9 @@ TEST_CASE("pauses of the dev corpus keep the mouth shut and noise under speech o
 
 // Other languages (issue 13: the acoustic source is language independent). French, German and
 // Spanish sentences are synthesised by libespeak-ng with the phone truth from its own phoneme events
-// (scripts/espeak_phone_truth.py) and scored by lipsync_score.py like the dev corpus. Regression
-// pins of the measured figures, not the goals: the issue asks closure >= 0.80 and chatter <= 0.15,
-// and closure is not there yet (docs/scheduler.md "Lip sync").
+// (scripts/espeak_phone_truth.py) and scored by lipsync_score.py like the dev corpus, against the
+// issue's goals (closure >= 0.80, chatter <= 0.15). These three languages meet them; Italian (0.73)
+// and Russian (0.69) do not yet (docs/scheduler.md "Lip sync"; the script makes all six).
 TEST_CASE("lip sync in other languages: espeak-ng speech with its phone truth", "[schedule][corpus]") {
     PROMANIM_REQUIRE_SHARED();
     PROMANIM_REQUIRE_TOOL("python3");
@@ -909,6 +911,6 @@ TEST_CASE("lip sync in other languages: espeak-ng speech with its phone truth", 
     WARN("lipsync_score.py (espeak-ng fr, de, es): " << s.dump());
     CHECK(s["files"].get<int>() == 12);
     CHECK(s["closures"].get<int>() >= 40);
-    CHECK(s["closure"].get<double>() >= 0.75);  // regression pin: measured MEASURED_LANG_CLOSURE
-    CHECK(s["chatter"].get<double>() <= 0.15);  // the issue's limit, met
+    CHECK(s["closure"].get<double>() >= 0.80);  // the issue's goal; measured 0.815 (53 of 65)
+    CHECK(s["chatter"].get<double>() <= 0.15);  // the issue's limit; measured 0.067
 }

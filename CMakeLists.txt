@@ -23,6 +23,20 @@ find_package(meshoptimizer REQUIRED CONFIG)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 pkg_check_modules(SAMPLERATE REQUIRED IMPORTED_TARGET samplerate)
+# The phonetic and transcript lip sync (src/phones/): Debian's pocketsphinx 0.8+5prealpha and eSpeak NG.
+# Debian's pocketsphinx.pc lists /usr/include/sphinxbase, which the packages do not create (the headers
+# are under the multiarch folder), and an imported target refuses a missing folder: keep those that exist.
+pkg_check_modules(POCKETSPHINX REQUIRED pocketsphinx)
+set(PROMANIM_POCKETSPHINX_INCLUDES "")
+foreach(dir IN LISTS POCKETSPHINX_INCLUDE_DIRS)
+  if(IS_DIRECTORY "${dir}")
+    list(APPEND PROMANIM_POCKETSPHINX_INCLUDES "${dir}")
+  endif()
+endforeach()
+add_library(promanim_pocketsphinx INTERFACE)
+target_include_directories(promanim_pocketsphinx SYSTEM INTERFACE ${PROMANIM_POCKETSPHINX_INCLUDES})
+target_link_libraries(promanim_pocketsphinx INTERFACE ${POCKETSPHINX_LINK_LIBRARIES})
+pkg_check_modules(ESPEAKNG REQUIRED IMPORTED_TARGET espeak-ng)
 
 # Warnings apply to the project's own code only; third-party headers are included as SYSTEM.
 set(PROMANIM_WARNINGS -Wall -Wextra -Wshadow -Wpedantic -Wconversion -Wno-sign-conversion

@@ -9,13 +9,17 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 build_packages=(build-essential cmake pkg-config libtinygltf-dev libglm-dev libsndfile1-dev libeigen3-dev
-                libcli11-dev catch2 nlohmann-json3-dev libsamplerate0-dev libmeshoptimizer-dev)
+                libcli11-dev catch2 nlohmann-json3-dev libsamplerate0-dev libmeshoptimizer-dev
+                libpocketsphinx-dev pocketsphinx-en-us libespeak-ng-dev)
+# libpocketsphinx-dev + pocketsphinx-en-us (its US English models, 40 MB) drive the phonetic and transcript
+# lip sync; libespeak-ng-dev gives the transcript's unknown words a pronunciation.
 # sox and espeak-ng make test audio, praat is the pitch/intensity oracle, time measures benchmarks,
-# parallel runs the batch recipe test, chromium + nodejs/npm run the validator, the report test and the
+# pocketsphinx (pocketsphinx_continuous) is bench/bench_phonetic.sh's reference, parallel runs the
+# batch recipe test, chromium + nodejs/npm run the validator, the report test and the
 # three.js client test, blender + python3-numpy (its glTF importer needs numpy) the Blender import test.
 # Blender is the big one: on this machine (chromium already present) 150 packages, 627 MB installed
 # (79.5 MB downloaded, the rest was cached), 159 s for `apt-get install blender`, 21 s for python3-numpy.
-test_packages=(sox libsox-fmt-all espeak-ng praat time parallel chromium nodejs npm blender python3-numpy)
+test_packages=(sox libsox-fmt-all espeak-ng praat time parallel pocketsphinx chromium nodejs npm blender python3-numpy)
 fuzz_packages=(clang-14 libclang-rt-14-dev)
 
 packages=("${build_packages[@]}")

@@ -27,6 +27,11 @@ add_library(promanim_core STATIC
   profile/json_reader.cpp
   schedule/schedule.cpp
   schedule/lipsync.cpp
+  schedule/lipsync_phones.cpp
+  phones/decoder.cpp
+  phones/phone_inventory.cpp
+  phones/recognise_phones.cpp
+  phones/align_transcript.cpp
   schedule/rhubarb.cpp
   schedule/blinks.cpp
   schedule/gestures.cpp
@@ -60,6 +65,7 @@ target_compile_definitions(promanim_core PUBLIC PROMANIM_VERSION="${PROJECT_VERS
 target_link_libraries(promanim_core
   PUBLIC glm::glm
   PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json Eigen3::Eigen PkgConfig::SNDFILE PkgConfig::SAMPLERATE
+          promanim_pocketsphinx PkgConfig::ESPEAKNG
           # Only gltf/meshopt_views.cpp includes meshoptimizer.h (whose API macro defaults to nothing), so
           # the library is linked without its usage requirements: they would change every file's flags.
           $<LINK_ONLY:meshoptimizer::meshoptimizer>)

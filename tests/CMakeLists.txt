@@ -16,6 +16,7 @@ add_executable(promanim_tests
   test_cli.cpp
   test_batch.cpp
   test_rigmap.cpp
+  test_phones.cpp
   test_bad_input.cpp
   motion_figures.cpp
 )
@@ -40,10 +41,16 @@ target_link_libraries(promanim-motion-figures PRIVATE promanim_core nlohmann_jso
 
 # --warn NoTests: a ctest entry whose filter matches no test case fails instead of passing silently
 # (a ';' in a test name splits it into entries that match nothing: four tests went unrun that way).
+# Under the sanitizers, LeakSanitizer skips pocketsphinx's own leaks (tests/lsan.supp lists and
+# explains each; none is promanim's), in the test runner and in the promanim processes it starts.
+set(PROMANIM_TEST_PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+if(PROMANIM_SANITIZE)
+  list(APPEND PROMANIM_TEST_PROPERTIES ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+endif()
 catch_discover_tests(promanim_tests
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
   EXTRA_ARGS --warn NoTests
-  PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+  PROPERTIES ${PROMANIM_TEST_PROPERTIES})
 
 # The review page (--report) in a real browser: Debian chromium driven by playwright-core from
 # package-lock.json. Skipped (77) when node, chromium or node_modules/playwright-core is missing.

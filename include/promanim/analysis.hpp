@@ -175,6 +175,14 @@ struct BandLevels {
     Contour high_db;   // above 2.5 kHz (to the analysis rate's Nyquist): frication
 };
 
+// One phone of the phonetic and transcript lip sync (src/phones/): ARPAbet without stress, upper
+// case (CMUdict's 39 phones), or "SIL" for silence and noise. Sorted by start, not overlapping.
+struct TimedPhone {
+    std::string phone;
+    double start_s = 0.0;
+    double end_s = 0.0;
+};
+
 // What every later stage may read about the speech.
 struct SpeechAnalysis {
     double duration_s = 0.0;
@@ -187,6 +195,7 @@ struct SpeechAnalysis {
     std::vector<ToneUnit> tone_units;
     std::vector<LocutionGroup> locution_groups;
     std::vector<std::string> warnings;  // e.g. "no vowels found"; the caller decides how to report
+    std::vector<TimedPhone> phones;     // the phones stage's, for lip-sync sources phonetic and transcript; else empty
 };
 
 // Broadband RMS envelope in dBFS (floor -120 dB), the "audio float" the paper drives the jaw with.

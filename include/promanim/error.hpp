@@ -14,6 +14,7 @@ enum class ErrorKind {
     Rig,       // glTF/GLB/VRM missing, unreadable, invalid or unsafe
     Profile,   // profile missing, not JSON, unknown key, wrong type, out of range, names what the rig lacks
     Output,    // output cannot be written (folder missing, read-only, disk full, equals an input)
+    Dependency,  // an optional run-time component is not installed (pocketsphinx's models for --lipsync phonetic)
     Internal,  // a bug in promanim: an invariant of its own data did not hold
 };
 
@@ -26,6 +27,7 @@ constexpr int exit_code(ErrorKind kind) {
     case ErrorKind::Rig: return 4;
     case ErrorKind::Profile: return 5;
     case ErrorKind::Output: return 6;
+    case ErrorKind::Dependency: return 7;
     case ErrorKind::Internal: return 70;  // EX_SOFTWARE from sysexits.h
     }
     return 70;

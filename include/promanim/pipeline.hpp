@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "promanim/gltf_writer.hpp"
+#include "promanim/profile.hpp"
 #include "promanim/rig.hpp"
 
 namespace promanim {
@@ -34,6 +35,10 @@ struct RunRequest {
     std::optional<std::filesystem::path> tags_out;      // the analysis as JSON (docs/analysis.md)
     std::optional<std::filesystem::path> schedule_out;  // the schedule as JSON (docs/schedule.md)
     std::optional<std::filesystem::path> report_out;    // the HTML review page (docs/batch.md "Report")
+    std::optional<LipSyncSource> lipsync;               // replaces lipsync.source (--lipsync)
+    std::optional<std::filesystem::path> transcript;    // what was said: the transcript lip sync (--transcript)
+    unsigned phone_threads = 0;                         // pocketsphinx decoders at once; 0 = every core
+    bool verbose = false;                               // pocketsphinx's own log on stderr
 };
 
 // `promanim bake`: an (edited) schedule instead of audio.

@@ -191,7 +191,10 @@ struct AnimationParams {
     bool keep_rig_animations = true;    // keep the rig's own clips in the output
 };
 
-enum class LipSyncSource { Acoustic, Amplitude };
+// Phonetic and Transcript time the mouth from phones (src/phones/, pocketsphinx; docs/scheduler.md
+// "Lip-sync sources"); the command line's --lipsync and --transcript override the profile's choice.
+enum class LipSyncSource { Acoustic, Amplitude, Phonetic, Transcript };
+const char* to_string(LipSyncSource source);
 
 struct LipSyncParams {
     bool enabled = true;
@@ -222,6 +225,7 @@ struct LipSyncParams {
     double close_vowel_f1_hz = 300.0; // F1 of a close vowel (/i/, /u/), opened close_vowel_open; [150, 600] Hz
     double open_vowel_f1_hz = 800.0;  // F1 of an open vowel (/a/), opened fully; [close_vowel_f1_hz + 100, 1200] Hz
     double close_vowel_open = 0.45;   // jaw openness of a close vowel relative to an open one; [0.1, 1]
+    double lip_consonant_open = 0.1;  // phone sources: jaw openness on /f v/ (lip to teeth) and /w/ (rounded); [0, 0.5]
 };
 
 enum class BlinkInterval { IType, Normal, JType };

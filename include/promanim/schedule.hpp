@@ -63,7 +63,9 @@ struct MouthEvent {
 // closed wherever a PP closure is).
 struct LipSync {
     Contour jaw_open;
-    std::vector<MouthEvent> consonants;  // sorted by start
+    std::vector<MouthEvent> consonants;  // sorted by start (the phone sources add U and O lip rounding)
+    std::vector<MouthEvent> vowel_visemes;  // phone sources: each vowel's viseme by its identity (aa E I O U),
+                                            // which replaces the formant-chosen shape of the vowel it covers
 };
 
 // Gaze (section 5.3): from start_s the eyes move over shift_s to look yaw/pitch degrees away from
@@ -91,6 +93,8 @@ struct Schedule {
 // with a zero-phase Gaussian (the paper's curve filter), fully closed in silence; with the acoustic
 // source also vowel height from F1 and the lips shut on closures (docs/scheduler.md "Lip sync").
 LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& params);
+// The phonetic and transcript sources' lip sync, from analysis.phones (src/schedule/lipsync_phones.cpp).
+LipSync schedule_lipsync_phones(const SpeechAnalysis& analysis, const LipSyncParams& params);
 // One Rhubarb Lip Sync mouth cue: shape A-H or X (src/schedule/rhubarb.cpp lists them) over [start, end).
 struct MouthCue {
     double start_s = 0.0;

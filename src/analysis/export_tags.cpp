@@ -78,7 +78,16 @@ std::string to_json(const SpeechAnalysis& a, const std::string& name) {
         o << (i ? ",\n" : "\n") << "    {\"id\": " << i << ", \"start\": " << num(g.start_s, 4) << ", \"end\": " << num(g.end_s, 4)
           << ", \"first_tone_unit\": " << g.first_tone_unit << ", \"tone_unit_count\": " << g.tone_unit_count << "}";
     }
-    o << (a.locution_groups.empty() ? "]" : "\n  ]") << ",\n  \"warnings\": [";
+    o << (a.locution_groups.empty() ? "]" : "\n  ]");
+    // The phonetic and transcript lip sync's phones (ARPAbet, SIL = silence); absent for the other sources.
+    if (!a.phones.empty()) {
+        o << ",\n  \"phones\": [";
+        for (std::size_t i = 0; i < a.phones.size(); ++i)
+            o << (i ? ",\n" : "\n") << "    {\"phone\": " << quoted(a.phones[i].phone) << ", \"start\": " << num(a.phones[i].start_s, 3)
+              << ", \"end\": " << num(a.phones[i].end_s, 3) << "}";
+        o << "\n  ]";
+    }
+    o << ",\n  \"warnings\": [";
     for (std::size_t i = 0; i < a.warnings.size(); ++i) o << (i ? ", " : "") << quoted(a.warnings[i]);
     o << "]\n}\n";
     return o.str();

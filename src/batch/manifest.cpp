@@ -17,7 +17,7 @@ namespace {
 
 using json = nlohmann::json;
 
-constexpr const char* kKeys[] = {"audio", "rig", "profile", "output", "seed", "fps", "max_audio_s", "report"};
+constexpr const char* kKeys[] = {"audio", "rig", "profile", "output", "seed", "fps", "max_audio_s", "report", "transcript"};
 
 bool known_key(const std::string& key) {
     for (const char* k : kKeys)
@@ -99,6 +99,8 @@ BatchJob make_job(const Row& row, std::size_t index, const std::string& where, c
     if (!r.fps) r.fps = defaults.fps;
     r.max_audio_s = number("max_audio_s", 1e-3, 1e9);
     r.choices = defaults.choices;
+    // What is said in the audio: the transcript lip sync (docs/batch.md); its file is checked when the job runs.
+    if (const auto transcript = get("transcript")) r.transcript = resolve(base, *transcript);
     if (const auto report = get("report")) r.report_out = resolve(base, *report);
     else if (defaults.report_dir || defaults.report_beside_output) r.report_out = report_for(r.output, defaults);
     return job;

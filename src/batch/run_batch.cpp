@@ -34,6 +34,14 @@ json overrides_json(const RunRequest& r) {
     o["animation_index"] = c.place ? json(*c.place == AnimationPlace::First ? "first" : "last") : json(nullptr);
     o["source_clips"] = c.keep_source_clips ? json(*c.keep_source_clips) : json(nullptr);
     o["textures"] = c.keep_textures;
+    // The lip sync follows the transcript's words: another text is another animation.
+    o["lipsync"] = r.lipsync ? json(to_string(*r.lipsync)) : json(nullptr);
+    o["transcript_sha256"] = nullptr;
+    if (r.transcript) try {
+            o["transcript_sha256"] = sha256_file(*r.transcript);
+        } catch (const Error&) {
+            o["transcript_sha256"] = "missing";  // the run reports it
+        }
     return o;
 }
 
@@ -130,7 +138,9 @@ bool is_up_to_date(const BatchJob& job, const InputHashes& hashes) {
     std::error_code ec;
     const auto out_time = std::filesystem::last_write_time(r.output, ec);
     if (ec) return false;
-    for (const auto* input : {&r.audio, &r.rig, &r.profile}) {
+    std::vector<const std::filesystem::path*> inputs{&r.audio, &r.rig, &r.profile};
+    if (r.transcript) inputs.push_back(&*r.transcript);
+    for (const auto* input : inputs) {
         const auto t = std::filesystem::last_write_time(*input, ec);
         if (ec || !(out_time > t)) return false;
     }
@@ -178,7 +188,10 @@ std::vector<JobResult> run_batch(const std::vector<BatchJob>& jobs, const BatchO
                 } else {
                     for (const auto& out : {std::optional(r.output), r.report_out})
                         if (out && !out->parent_path().empty()) std::filesystem::create_directories(out->parent_path(), ec);
-                    result.report = run_pipeline(r);
+                    // Jobs already run on every core: each job's phone decoding keeps to one.
+                    RunRequest request = r;
+                    if (options.workers > 1 && request.phone_threads == 0) request.phone_threads = 1;
+                    result.report = run_pipeline(request);
                     if (options.write_sidecar) {
                         if (!hashes) hashes = hash_inputs(r, cache);
                         if (!hashes) throw Error(ErrorKind::Output, "an input changed or vanished while the job ran");

@@ -9,6 +9,7 @@
 #include "promanim/audio.hpp"
 #include "promanim/error.hpp"
 #include "promanim/gltf_writer.hpp"
+#include "promanim/phones.hpp"
 #include "promanim/pipeline.hpp"
 #include "promanim/profile.hpp"
 #include "promanim/schedule.hpp"
@@ -20,7 +21,8 @@ namespace {
 struct AnalyzeOptions {
     std::string audio, output, profile;
     std::vector<std::string> formats;
-    bool quiet = false;
+    LipSyncOptions lipsync;
+    bool quiet = false, verbose = false;
 };
 
 struct FormatInfo {
@@ -52,15 +54,23 @@ int analyze(const AnalyzeOptions& o) {
 
     std::vector<std::filesystem::path> inputs{audio_path};
     if (!o.profile.empty()) inputs.emplace_back(o.profile);
+    if (!o.lipsync.transcript.empty()) inputs.emplace_back(o.lipsync.transcript);
     for (const auto& out : outputs) check_output_path(out.first, inputs);
     if (rhubarb) {
         check_output_path(rhubarb_json_path, inputs);
         check_output_path(rhubarb_tsv_path, inputs);
     }
 
-    const Profile profile = o.profile.empty() ? Profile{} : load_profile(o.profile);
+    Profile profile = o.profile.empty() ? Profile{} : load_profile(o.profile);
+    profile.lipsync.source = resolve_lipsync_source(profile.lipsync.source, lipsync_choice(o.lipsync), !o.lipsync.transcript.empty());
+    const std::string transcript = o.lipsync.transcript.empty() ? std::string() : read_transcript(o.lipsync.transcript);
+    const bool phones = profile.lipsync.source == LipSyncSource::Phonetic || profile.lipsync.source == LipSyncSource::Transcript;
+    if (phones) find_phone_models();
     const Audio audio = decode_audio(audio_path, profile.decode);
-    const SpeechAnalysis analysis = analyse_speech(audio, profile.analysis);
+    SpeechAnalysis analysis = analyse_speech(audio, profile.analysis);
+    std::vector<std::string> phone_warnings;
+    // The tags carry the phones (docs/analysis.md), so they are found whether or not Rhubarb's cues are asked for.
+    if (phones) analysis.phones = timed_phones(audio, analysis, profile.lipsync.source, transcript, {0, o.verbose}, phone_warnings);
     for (const auto& [path, format] : outputs)
         write_file_atomically(path, export_tags(analysis, format, audio_path.filename().string()));
     if (rhubarb) {
@@ -71,6 +81,7 @@ int analyze(const AnalyzeOptions& o) {
     if (!o.quiet) {
         for (const std::string& w : audio.warnings) std::cerr << "promanim: warning: " << w << "\n";
         for (const std::string& w : analysis.warnings) std::cerr << "promanim: warning: " << w << "\n";
+        for (const std::string& w : phone_warnings) std::cerr << "promanim: warning: " << w << "\n";
         std::size_t level3 = 0;
         for (const Vowel& v : analysis.vowels) level3 += v.prominence == 3;
         std::cout << "wrote " << json_path.string() << " (" << analysis.vowels.size() << " vowels, " << level3
@@ -95,7 +106,9 @@ Command add_analyze_command(CLI::App& root) {
         ->delimiter(',')
         ->check(CLI::IsMember({"json", "csv", "textgrid", "audacity", "rhubarb"}));
     app->add_option("--profile", o->profile, "profile whose decode.*, analysis.* and lipsync.* keys to use (default: defaults)");
+    add_lipsync_options(*app, o->lipsync);
     app->add_flag("-q,--quiet", o->quiet, "print nothing but errors");
+    app->add_flag("-v,--verbose", o->verbose, "also print pocketsphinx's log (phonetic and transcript lip sync)");
     return {app, [o] { return analyze(*o); }};
 }
 

@@ -61,6 +61,20 @@ OutputChoices output_choices(const OutputChoiceOptions& options) {
     return choices;
 }
 
+void add_lipsync_options(CLI::App& app, LipSyncOptions& options) {
+    app.add_option("--lipsync", options.source,
+                   "lip-sync source: 'acoustic' (from the signal, any language) or 'phonetic' (phones recognised by "
+                   "pocketsphinx, US English); default: the profile's lipsync.source, acoustic")
+        ->check(CLI::IsMember({"acoustic", "phonetic"}));
+    app.add_option("--transcript", options.transcript,
+                   "UTF-8 text of what is said: its phones are aligned to the audio for the lip sync (source 'transcript')");
+}
+
+std::optional<LipSyncSource> lipsync_choice(const LipSyncOptions& options) {
+    if (options.source.empty()) return std::nullopt;
+    return options.source == "phonetic" ? LipSyncSource::Phonetic : LipSyncSource::Acoustic;
+}
+
 namespace {
 
 struct AnimateOptions {
@@ -70,6 +84,7 @@ struct AnimateOptions {
     double max_audio = 0.0;
     RigLimits rig_limits;
     OutputChoiceOptions choices;
+    LipSyncOptions lipsync;
     bool quiet = false, verbose = false;
     CLI::Option* fps_opt = nullptr;
     CLI::Option* seed_opt = nullptr;
@@ -102,6 +117,9 @@ int animate(const AnimateOptions& o) {
     if (!o.tags_out.empty()) request.tags_out = o.tags_out;
     if (!o.schedule_out.empty()) request.schedule_out = o.schedule_out;
     if (!o.report.empty()) request.report_out = o.report;
+    request.lipsync = lipsync_choice(o.lipsync);
+    if (!o.lipsync.transcript.empty()) request.transcript = o.lipsync.transcript;
+    request.verbose = o.verbose && !o.quiet;
 
     print_report(o.output, run_pipeline(request), o.quiet, o.verbose);
     return 0;
@@ -126,6 +144,7 @@ Command add_animate_command(CLI::App& root) {
     root.add_option("--max-nodes", o->rig_limits.max_nodes, "most nodes accepted in a rig (default 100000)");
     root.add_flag("--allow-links-outside-rig", o->rig_limits.allow_links_outside_folder,
                   "read buffers and images that symbolic links in the rig's folder lead outside it (refused by default)");
+    add_lipsync_options(root, o->lipsync);
     root.add_option("--tags-out", o->tags_out, "also write the analysis (vowel stress tags) as JSON");
     root.add_option("--schedule-out", o->schedule_out, "also write the schedule as JSON, to edit and re-bake with `promanim bake`");
     root.add_option("--report", o->report, "also write a self-contained HTML review page of the analysis and schedule");

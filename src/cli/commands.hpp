@@ -3,6 +3,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -51,6 +52,15 @@ struct OutputChoiceOptions {
 };
 void add_output_choice_options(CLI::App& app, OutputChoiceOptions& options);
 OutputChoices output_choices(const OutputChoiceOptions& options);
+
+// --lipsync acoustic|phonetic and --transcript FILE, shared by animate and analyze; read back with
+// lipsync_choice() after parsing.
+struct LipSyncOptions {
+    std::string source;
+    std::string transcript;
+};
+void add_lipsync_options(CLI::App& app, LipSyncOptions& options);
+std::optional<LipSyncSource> lipsync_choice(const LipSyncOptions& options);
 
 // Locale-independent seconds with millisecond precision for messages.
 std::string format_seconds(double s);

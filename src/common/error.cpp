@@ -9,6 +9,7 @@ const char* to_string(ErrorKind kind) {
     case ErrorKind::Rig: return "rig";
     case ErrorKind::Profile: return "profile";
     case ErrorKind::Output: return "output";
+    case ErrorKind::Dependency: return "dependency";
     case ErrorKind::Internal: return "internal";
     }
     return "internal";

@@ -9,6 +9,7 @@
 #include "promanim/bake.hpp"
 #include "promanim/error.hpp"
 #include "promanim/motion.hpp"
+#include "promanim/phones.hpp"
 #include "promanim/profile.hpp"
 #include "promanim/report.hpp"
 #include "promanim/rig_map.hpp"
@@ -172,7 +173,8 @@ void check_outputs(const std::filesystem::path& output, BufferStorage buffers,
 RunReport run_pipeline(const RunRequest& request) {
     RunReport report;
     StageClock clock(report);
-    const std::vector<std::filesystem::path> inputs{request.audio, request.rig, request.profile};
+    std::vector<std::filesystem::path> inputs{request.audio, request.rig, request.profile};
+    if (request.transcript) inputs.push_back(*request.transcript);
     check_outputs(request.output, request.gltf_buffers, inputs);
     for (const auto* extra : {&request.tags_out, &request.schedule_out, &request.report_out})
         if (*extra) {
@@ -186,6 +188,12 @@ RunReport run_pipeline(const RunRequest& request) {
     if (request.max_audio_s) profile.decode.max_duration_s = *request.max_audio_s;
     report.fps = profile.animation.fps;
     report.seed = profile.animation.seed;
+    // The lip-sync source and its inputs are checked before any work: a bad transcript or missing
+    // models fail in milliseconds, with no output.
+    profile.lipsync.source = resolve_lipsync_source(profile.lipsync.source, request.lipsync, request.transcript.has_value());
+    const std::string transcript = request.transcript ? read_transcript(*request.transcript) : std::string();
+    if (profile.lipsync.source == LipSyncSource::Phonetic || profile.lipsync.source == LipSyncSource::Transcript)
+        find_phone_models();
 
     const RigDocument rig = read_rig(request.rig, request.rig_limits);
     report.warnings = rig.rig().warnings;
@@ -200,10 +208,16 @@ RunReport run_pipeline(const RunRequest& request) {
     for (const std::string& w : audio.warnings) report.warnings.push_back(w);
     clock.lap("decode");
 
-    const SpeechAnalysis analysis = analyse_speech(audio, profile.analysis);
+    SpeechAnalysis analysis = analyse_speech(audio, profile.analysis);
     report.vowels = analysis.vowels.size();
     for (const std::string& w : analysis.warnings) report.warnings.push_back(w);
     clock.lap("analyse");
+
+    if (profile.lipsync.enabled && driven(profile.controllers.jaw)) {
+        analysis.phones = timed_phones(audio, analysis, profile.lipsync.source, transcript,
+                                       {request.phone_threads, request.verbose}, report.warnings);
+        clock.lap("phones");
+    }
 
     const Schedule schedule = schedule_behaviour(analysis, scene.rig, scene.profile, profile.animation.seed);
     clock.lap("schedule");

@@ -26,6 +26,16 @@ const char* to_string(LibraryUse use) {
     return "auto";
 }
 
+const char* to_string(LipSyncSource source) {
+    switch (source) {
+    case LipSyncSource::Acoustic: return "acoustic";
+    case LipSyncSource::Amplitude: return "amplitude";
+    case LipSyncSource::Phonetic: return "phonetic";
+    case LipSyncSource::Transcript: return "transcript";
+    }
+    return "acoustic";
+}
+
 namespace {
 
 using json = nlohmann::ordered_json;
@@ -369,14 +379,18 @@ std::vector<KeySpec> make_schema() {
         "level span above the gate mapped onto jaw openness 0..1");
     num("lipsync.min_open", [](Profile& p) -> double& { return p.lipsync.min_open; }, "", 0, 0.5,
         "openness below which the jaw snaps closed (deadband against flutter)");
-    s.push_back({"lipsync.source", Type::Choice, "", 0, 0, {"acoustic", "amplitude"},
+    s.push_back({"lipsync.source", Type::Choice, "", 0, 0, {"acoustic", "amplitude", "phonetic", "transcript"},
                  "what moves the mouth: acoustic = the amplitude plus consonants (lips shut on stop closures and "
                  "bilabial murmurs, teeth near together on frication) and vowel height from F1, from the signal "
-                 "alone, in any language; amplitude = the paper's jaw from the RMS envelope only (section 5.4)",
-                 [](const Profile& p) { return json(p.lipsync.source == LipSyncSource::Acoustic ? "acoustic" : "amplitude"); },
+                 "alone, in any language; amplitude = the paper's jaw from the RMS envelope only (section 5.4); "
+                 "phonetic = phones recognised by pocketsphinx (US English); transcript = phones of the run's "
+                 "transcript aligned by pocketsphinx (needs --transcript or a manifest transcript). --lipsync and "
+                 "--transcript override it",
+                 [](const Profile& p) { return json(to_string(p.lipsync.source)); },
                  [](Profile& p, const JsonValue& v) {
-                     p.lipsync.source = v.choice({"acoustic", "amplitude"}) == "acoustic" ? LipSyncSource::Acoustic
-                                                                                          : LipSyncSource::Amplitude;
+                     const std::string c = v.choice({"acoustic", "amplitude", "phonetic", "transcript"});
+                     p.lipsync.source = c == "acoustic" ? LipSyncSource::Acoustic : c == "amplitude" ? LipSyncSource::Amplitude
+                                      : c == "phonetic" ? LipSyncSource::Phonetic : LipSyncSource::Transcript;
                  }});
     auto lips = [&](const char* key, double LipSyncParams::*member, const char* unit, double lo, double hi, const char* doc) {
         num(std::string("lipsync.") + key, [member](Profile& p) -> double& { return p.lipsync.*member; }, unit, lo, hi, doc);
@@ -410,7 +424,10 @@ std::vector<KeySpec> make_schema() {
          "F1 of a close vowel (/i/, /u/): the jaw opens close_vowel_open of the way");
     lips("open_vowel_f1_hz", &LipSyncParams::open_vowel_f1_hz, "Hz", 250, 1200, "F1 of an open vowel (/a/): the jaw opens fully");
     lips("close_vowel_open", &LipSyncParams::close_vowel_open, "", 0.1, 1,
-         "jaw openness of a close vowel relative to an open one (vowel height from F1; 1 = off)");
+         "jaw openness of a close vowel relative to an open one (vowel height from F1, or the phone with the phonetic and "
+         "transcript sources; 1 = off)");
+    lips("lip_consonant_open", &LipSyncParams::lip_consonant_open, "", 0, 0.5,
+         "phonetic and transcript sources: jaw openness on /f v/ (lower lip to the teeth) and /w/ (rounded lips)");
 
     boolean("blinks.enabled", [](Profile& p) -> bool& { return p.blinks.enabled; }, "add spontaneous blinks");
     num("blinks.rate_per_min", [](Profile& p) -> double& { return p.blinks.rate_per_min; }, "blinks/min", 1, 60,

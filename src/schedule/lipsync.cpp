@@ -138,6 +138,8 @@ void apply_deadband(std::vector<float>& open, double floor) {
 }  // namespace
 
 LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& params) {
+    if (params.source == LipSyncSource::Phonetic || params.source == LipSyncSource::Transcript)
+        return schedule_lipsync_phones(analysis, params);
     LipSync out;
     Contour& jaw = out.jaw_open;
     jaw.start_s = analysis.rms_db.start_s;

@@ -24,7 +24,8 @@ void merge_consonants(std::vector<MouthEvent>& mouth, const std::vector<MouthEve
     }
     for (const MouthEvent& e : consonants) {
         const ControllerList& list = e.shape == "PP" ? c.viseme_PP : e.shape == "FF" ? c.viseme_FF
-                                   : e.shape == "SS" ? c.viseme_SS : c.viseme_nn;
+                                   : e.shape == "SS" ? c.viseme_SS : e.shape == "U" ? c.viseme_U
+                                   : e.shape == "O" ? c.viseme_O : c.viseme_nn;
         if (driven(list)) vowels.push_back(e);
     }
     std::stable_sort(vowels.begin(), vowels.end(), [](const MouthEvent& x, const MouthEvent& y) { return x.start_s < y.start_s; });
@@ -50,6 +51,14 @@ Schedule schedule_behaviour(const SpeechAnalysis& analysis, const Rig& rig, cons
     const bool have_visemes = driven(c.viseme_aa) && driven(c.viseme_E) && driven(c.viseme_I) && driven(c.viseme_O) &&
                               driven(c.viseme_U);
     if (driven(c.mouth_shape) || have_visemes) schedule.mouth = schedule_mouth(analysis, profile.mouth, have_visemes);
+    // With phones the vowel's identity is known: its viseme replaces the one its formants suggested.
+    if (have_visemes && profile.mouth.visemes)
+        for (MouthEvent& m : schedule.mouth)
+            for (const MouthEvent& v : lips.vowel_visemes)
+                if (v.start_s <= m.peak_s && m.peak_s < v.end_s) {
+                    m.shape = v.shape;
+                    break;
+                }
     merge_consonants(schedule.mouth, lips.consonants, c);
     if (!profile.gaze.eyes.empty() || driven(c.look_up) || driven(c.look_down) || driven(c.look_left) ||
         driven(c.look_right))

@@ -1,0 +1,252 @@
+// Lip sync from timed phones (lip-sync sources `phonetic` and `transcript`, docs/scheduler.md
+// "Lip-sync sources"): the same jaw curve and mouth events as the acoustic source, but each phone says
+// what the mouth does instead of the spectrum guessing it:
+//   - /p b m/ shut the lips and the jaw (PP), the closure ending at the stop's release and held at
+//     least min_closure_ms, approached over close_ms (anticipation) and opened over release_ms;
+//   - /f v/ put the lower lip to the teeth (FF), /w/ rounds the lips (U), both on an almost closed jaw
+//     (lip_consonant_open);
+//   - sibilants and dentals bring the teeth near together (SS), /t d n l/ raise the tongue (nn), both at
+//     consonant_open;
+//   - /k g ng y r/ and /h/ are made behind the lips and take the jaw of the next vowel (its anticipation:
+//     /h/ is that vowel breathed, the others half way to it);
+//   - vowels open the jaw by height (open 1, mid half way, close close_vowel_open), diphthongs glide to
+//     their second element, and rounded vowels round the lips from the start of the consonants before
+//     them (anticipatory rounding);
+//   - silence of min_pause_s or more closes the mouth; shorter silences inside speech (stop closures,
+//     recognition gaps) are bridged.
+// The targets are joined linearly, smoothed with the same zero-phase Gaussian as the acoustic jaw, and
+// the closures are imposed afterwards so that no smoothing opens them.
+#include <algorithm>
+#include <cmath>
+
+#include "promanim/phones.hpp"
+#include "promanim/schedule.hpp"
+
+namespace promanim {
+
+namespace {
+
+// Silence at least this long inside speech is a pause: the mouth closes. Shorter silences are stop
+// closures or gaps between recognised phones and keep the neighbours' shapes.
+constexpr double kMinPauseS = 0.15;
+// A stop's burst follows its closure; the lips open this long before the phone's end (at most a
+// quarter of the phone).
+constexpr double kBurstS = 0.01;
+// Rounding starts at most this long before a rounded vowel (over the consonants before it).
+constexpr double kRoundingLeadS = 0.2;
+// Shapes shorter than this (two 100 Hz frames) are held to it: a one-frame shape is not seen.
+constexpr double kMinShapeS = 0.02;
+
+enum class Kind { Silence, Bilabial, Labiodental, Rounded, Sibilant, Alveolar, Back, Breath, Vowel };
+
+Kind kind_of(const std::string& p) {
+    if (p == "SIL") return Kind::Silence;
+    if (p == "P" || p == "B" || p == "M") return Kind::Bilabial;
+    if (p == "F" || p == "V") return Kind::Labiodental;
+    if (p == "W") return Kind::Rounded;
+    if (p == "S" || p == "Z" || p == "SH" || p == "ZH" || p == "CH" || p == "JH" || p == "TH" || p == "DH") return Kind::Sibilant;
+    if (p == "T" || p == "D" || p == "N" || p == "L") return Kind::Alveolar;
+    if (p == "HH") return Kind::Breath;
+    if (is_vowel_phone(p)) return Kind::Vowel;
+    return Kind::Back;  // K G NG Y R
+}
+
+struct VowelShape {
+    double first = 1.0, second = 1.0;  // jaw at the start and end (diphthongs glide)
+    const char* viseme = "aa";
+    bool rounded = false;
+};
+
+VowelShape vowel_shape(const std::string& p, const LipSyncParams& params) {
+    const double open = 1.0, close = params.close_vowel_open, mid = 0.5 * (open + close);
+    if (p == "AA" || p == "AE") return {open, open, "aa", false};
+    if (p == "AH") return {mid, mid, "aa", false};
+    if (p == "AO") return {open, open, "O", true};
+    if (p == "AY") return {open, close, "aa", false};
+    if (p == "AW") return {open, close, "aa", true};
+    if (p == "EH") return {mid, mid, "E", false};
+    if (p == "ER") return {mid, mid, "E", false};
+    if (p == "EY") return {mid, close, "E", false};
+    if (p == "OW") return {mid, close, "O", true};
+    if (p == "OY") return {mid, close, "O", true};
+    if (p == "IH" || p == "IY") return {close, close, "I", false};
+    return {close, close, "U", true};  // UH UW
+}
+
+std::vector<float> gaussian_smooth(const std::vector<float>& x, double sigma_frames) {
+    if (sigma_frames < 0.5 || x.size() < 2) return x;
+    const auto radius = static_cast<std::ptrdiff_t>(std::ceil(3.0 * sigma_frames));
+    std::vector<double> kernel(static_cast<std::size_t>(2 * radius + 1));
+    for (std::ptrdiff_t k = -radius; k <= radius; ++k)
+        kernel[static_cast<std::size_t>(k + radius)] = std::exp(-0.5 * static_cast<double>(k * k) / (sigma_frames * sigma_frames));
+    const auto n = static_cast<std::ptrdiff_t>(x.size());
+    std::vector<float> y(x.size());
+    for (std::ptrdiff_t i = 0; i < n; ++i) {
+        double sum = 0.0, weight = 0.0;  // renormalised at the edges, as the acoustic jaw
+        for (std::ptrdiff_t k = std::max(-radius, -i); k <= std::min(radius, n - 1 - i); ++k) {
+            const double w = kernel[static_cast<std::size_t>(k + radius)];
+            sum += w * x[static_cast<std::size_t>(i + k)];
+            weight += w;
+        }
+        y[static_cast<std::size_t>(i)] = static_cast<float>(sum / weight);
+    }
+    return y;
+}
+
+MouthEvent shape_event(const char* shape, double start, double peak, double release, double end, double duration) {
+    MouthEvent e;
+    e.shape = shape;
+    e.start_s = std::max(0.0, start);
+    e.peak_s = std::max(peak, e.start_s + 1e-3);
+    e.release_s = std::max(release, e.peak_s);
+    e.end_s = std::min(duration, std::max(end, e.release_s + 1e-3));
+    return e;
+}
+
+}  // namespace
+
+LipSync schedule_lipsync_phones(const SpeechAnalysis& analysis, const LipSyncParams& params) {
+    LipSync out;
+    Contour& jaw = out.jaw_open;
+    jaw.start_s = analysis.rms_db.start_s;
+    jaw.step_s = analysis.rms_db.step_s > 0.0 ? analysis.rms_db.step_s : 0.01;
+    const std::size_t n = analysis.rms_db.values.size();
+    jaw.values.assign(n, 0.0f);
+    const std::vector<TimedPhone>& phones = analysis.phones;
+    if (n == 0 || phones.empty()) return out;
+
+    // The next vowel after each phone (its anticipation target), -1 when a pause or the end comes first.
+    std::vector<int> next_vowel(phones.size(), -1);
+    for (std::size_t i = phones.size(); i-- > 0;) {
+        const bool pause = phones[i].phone == "SIL" && phones[i].end_s - phones[i].start_s >= kMinPauseS;
+        if (i + 1 < phones.size() && !pause)
+            next_vowel[i] = is_vowel_phone(phones[i + 1].phone) ? static_cast<int>(i + 1) : next_vowel[i + 1];
+    }
+    auto anticipated = [&](std::size_t i) {
+        return next_vowel[i] < 0 ? params.consonant_open : vowel_shape(phones[static_cast<std::size_t>(next_vowel[i])].phone, params).first;
+    };
+
+    // Targets: (time, jaw) knots joined linearly.
+    std::vector<std::pair<double, double>> knots;
+    std::vector<std::pair<double, double>> closures;  // (close, release)
+    const double duration = analysis.duration_s;
+    for (std::size_t i = 0; i < phones.size(); ++i) {
+        const TimedPhone& p = phones[i];
+        const double a = p.start_s, b = p.end_s, d = b - a, mid = 0.5 * (a + b);
+        switch (kind_of(p.phone)) {
+        case Kind::Silence:
+            if (d >= kMinPauseS) {
+                const double ramp = std::min(0.05, 0.25 * d);
+                knots.emplace_back(a + ramp, 0.0);
+                knots.emplace_back(b - ramp, 0.0);
+            }
+            break;
+        case Kind::Bilabial: {
+            knots.emplace_back(mid, 0.0);
+            // A voiceless closure is often recognised as a short silence just before the stop: the lips
+            // are shut through it too.
+            double close = a;
+            if (i > 0 && phones[i - 1].phone == "SIL" && phones[i - 1].end_s - phones[i - 1].start_s < kMinPauseS)
+                close = phones[i - 1].start_s;
+            const double release = p.phone == "M" ? b : b - std::min(kBurstS, 0.25 * d);
+            close = std::max(0.0, std::min(close, release - params.min_closure_ms / 1000.0));
+            if (!closures.empty() && close <= closures.back().second) closures.back().second = std::max(closures.back().second, release);
+            else closures.emplace_back(close, release);
+            break;
+        }
+        case Kind::Labiodental:
+            knots.emplace_back(mid, params.lip_consonant_open);
+            out.consonants.push_back(shape_event("FF", a - params.release_ms / 1000.0, a, std::max(b, a + kMinShapeS),
+                                                 b + params.release_ms / 1000.0, duration));
+            break;
+        case Kind::Rounded:
+            knots.emplace_back(mid, params.lip_consonant_open);
+            out.consonants.push_back(shape_event("U", a - params.close_ms / 1000.0, a, std::max(b, a + kMinShapeS),
+                                                 b + params.release_ms / 1000.0, duration));
+            break;
+        case Kind::Sibilant:
+        case Kind::Alveolar:
+            knots.emplace_back(mid, params.consonant_open);
+            out.consonants.push_back(shape_event(kind_of(p.phone) == Kind::Sibilant ? "SS" : "nn", a - params.release_ms / 1000.0,
+                                                 a, std::max(b, a + kMinShapeS), b + params.release_ms / 1000.0, duration));
+            break;
+        case Kind::Back:
+            knots.emplace_back(mid, std::max(params.consonant_open, 0.5 * (params.consonant_open + anticipated(i))));
+            break;
+        case Kind::Breath:
+            knots.emplace_back(mid, std::max(params.consonant_open, anticipated(i)));
+            break;
+        case Kind::Vowel: {
+            const VowelShape v = vowel_shape(p.phone, params);
+            knots.emplace_back(a + 0.25 * d, v.first);
+            knots.emplace_back(b - 0.25 * d, v.second);
+            // Vowel viseme by identity; the schedule relabels the formant-chosen vowel shapes with it.
+            out.vowel_visemes.push_back(shape_event(v.viseme, a, a + 0.25 * d, b - 0.25 * d, b, duration));
+            if (v.rounded) {
+                // Rounding starts over the consonants before the vowel, not across a pause or a closure.
+                double lead = a;
+                for (std::size_t k = i; k-- > 0;) {
+                    const Kind kk = kind_of(phones[k].phone);
+                    if (kk == Kind::Vowel || kk == Kind::Silence || kk == Kind::Bilabial || a - phones[k].start_s > kRoundingLeadS) break;
+                    lead = phones[k].start_s;
+                }
+                out.consonants.push_back(shape_event(v.viseme, std::min(lead, a - params.close_ms / 1000.0), a,
+                                                     std::max(b - 0.25 * d, a + kMinShapeS), b + params.release_ms / 1000.0, duration));
+            }
+            break;
+        }
+        }
+    }
+    std::sort(knots.begin(), knots.end());
+
+    std::vector<float> open(n, 0.0f);
+    std::size_t k = 0;
+    const double speech_start = phones.front().start_s, speech_end = phones.back().end_s;
+    for (std::size_t i = 0; i < n && !knots.empty(); ++i) {
+        const double t = jaw.time_at(i);
+        if (t < speech_start || t > speech_end) continue;  // outside what was decoded: closed
+        while (k + 1 < knots.size() && knots[k + 1].first <= t) ++k;
+        double v = knots[k].second;
+        if (t < knots[k].first) v = knots[k].second * std::clamp(1.0 - (knots[k].first - t) / 0.05, 0.0, 1.0);
+        else if (k + 1 < knots.size())
+            v += (knots[k + 1].second - v) * (t - knots[k].first) / std::max(1e-9, knots[k + 1].first - knots[k].first);
+        else v *= std::clamp(1.0 - (t - knots[k].first) / 0.05, 0.0, 1.0);
+        open[i] = static_cast<float>(std::clamp(v, 0.0, 1.0));
+    }
+    open = gaussian_smooth(open, params.smoothing_ms / 1000.0 / jaw.step_s);
+
+    const double close_s = params.close_ms / 1000.0, release_s = params.release_ms / 1000.0;
+    for (const auto& [close, release] : closures) {
+        const auto first = static_cast<std::size_t>(std::max(0.0, std::floor((close - close_s - jaw.start_s) / jaw.step_s)));
+        for (std::size_t i = first; i < n; ++i) {
+            const double t = jaw.time_at(i);
+            if (t > release + release_s) break;
+            double gain = 0.0;
+            if (t < close) gain = close_s > 0.0 ? (close - t) / close_s : 1.0;
+            else if (t > release) gain = release_s > 0.0 ? (t - release) / release_s : 1.0;
+            open[i] = static_cast<float>(open[i] * std::clamp(gain, 0.0, 1.0));
+        }
+        MouthEvent e = shape_event("PP", close - close_s, close, release, release + release_s, duration);
+        if (e.end_s > e.release_s && e.start_s < e.peak_s) out.consonants.push_back(e);
+    }
+    // Lip shapes do not overlap a closure's hold: the lips are shut there.
+    std::vector<MouthEvent> kept;
+    for (MouthEvent& e : out.consonants) {
+        if (e.shape != "PP")
+            for (const auto& [close, release] : closures) {
+                if (close <= e.peak_s && e.peak_s < release) e.peak_s = release;
+                if (close < e.end_s && e.end_s <= release) e.end_s = close;
+            }
+        e.release_s = std::max(e.release_s, e.peak_s);
+        if (e.start_s < e.peak_s && e.peak_s <= e.release_s && e.release_s < e.end_s && e.end_s <= duration) kept.push_back(e);
+    }
+    out.consonants = std::move(kept);
+    std::stable_sort(out.consonants.begin(), out.consonants.end(),
+                     [](const MouthEvent& x, const MouthEvent& y) { return x.start_s < y.start_s; });
+    for (float& v : open)  // the acoustic jaw's deadband: exactly closed, not nearly
+        v = v <= params.min_open ? 0.0f : static_cast<float>(std::clamp((v - params.min_open) / (1.0 - params.min_open), 0.0, 1.0));
+    jaw.values = std::move(open);
+    return out;
+}
+
+}  // namespace promanim

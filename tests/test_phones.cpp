@@ -1,0 +1,268 @@
+// Phones stage (src/phones/) and the lip sync it drives (src/schedule/lipsync_phones.cpp): phone
+// recognition with pocketsphinx, forced alignment of a transcript, the transcript's errors, and
+// determinism whatever the number of decoder threads.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <regex>
+
+#include <nlohmann/json.hpp>
+
+#include "promanim/analysis.hpp"
+#include "promanim/audio.hpp"
+#include "promanim/error.hpp"
+#include "promanim/phones.hpp"
+#include "promanim/profile.hpp"
+#include "promanim/schedule.hpp"
+#include "test_support.hpp"
+
+using namespace promanim;
+
+namespace {
+
+bool have_models() {
+    try {
+        find_phone_models();
+        return true;
+    } catch (const Error&) {
+        return false;
+    }
+}
+
+#define REQUIRE_PHONE_MODELS()                                                                                     \
+    do {                                                                                                           \
+        if (!have_models())                                                                                        \
+            PROMANIM_SKIP(test::Absent::tool, "pocketsphinx-en-us", "its models are not installed (scripts/setup.sh)"); \
+    } while (false)
+
+std::size_t count_bilabials(const std::vector<TimedPhone>& phones) {
+    return static_cast<std::size_t>(std::count_if(phones.begin(), phones.end(), [](const TimedPhone& p) {
+        return p.phone == "P" || p.phone == "B" || p.phone == "M";
+    }));
+}
+
+Audio speak(const test::TempDir& dir, const std::string& name, const std::string& text) {
+    const std::filesystem::path wav = dir / (name + ".wav");
+    const auto r = test::run_program({"espeak-ng", "-v", "en-us", "-s", "160", "-w", wav.string(), text});
+    REQUIRE(r.exit_code == 0);
+    return decode_audio(wav, DecodeParams{});
+}
+
+std::string read_bytes(const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+}  // namespace
+
+TEST_CASE("eSpeak mnemonics map onto ARPAbet, stress marks dropped", "[phones]") {
+    CHECK(espeak_to_arpabet("p_r_'oU_m_a_n_I2_m") == std::vector<std::string>{"P", "R", "OW", "M", "AE", "N", "IH", "M"});
+    CHECK(espeak_to_arpabet("f_'o@_t#_i t_'u:") == std::vector<std::string>{"F", "AO", "R", "T", "IY", "T", "UW"});
+    CHECK(espeak_to_arpabet("S_m_'I_t") == std::vector<std::string>{"SH", "M", "IH", "T"});
+    CHECK(is_vowel_phone("AA"));
+    CHECK_FALSE(is_vowel_phone("M"));
+    CHECK(is_arpabet_phone("ZH"));
+    CHECK_FALSE(is_arpabet_phone("Q"));
+}
+
+TEST_CASE("Utterance spans cover the recording and cut only in long pauses", "[phones]") {
+    SpeechAnalysis a;
+    a.duration_s = 10.0;
+    a.tone_units = {{0.3, 2.0, 0, 3, 0}, {2.2, 4.0, 3, 3, 0}, {5.0, 9.5, 6, 5, 1}};
+    const auto spans = utterance_spans(a, 0.5);
+    REQUIRE(spans.size() == 2);  // the 0.2 s gap is not a pause, the 1 s gap is
+    CHECK(spans.front().first == 0.0);
+    CHECK(spans[0].second == Approx(4.5));
+    CHECK(spans[1].first == spans[0].second);
+    CHECK(spans.back().second == 10.0);
+}
+
+TEST_CASE("Phone lip sync: bilabials shut the jaw, vowels open it by height, /h/ takes the next vowel", "[phones]") {
+    SpeechAnalysis a;
+    a.duration_s = 1.2;
+    a.rms_db.start_s = 0.0;
+    a.rms_db.step_s = 0.01;
+    a.rms_db.values.assign(120, -20.0f);
+    // "ma he bee" with pauses around it: SIL M AA HH IY B IY SIL
+    a.phones = {{"SIL", 0.0, 0.2}, {"M", 0.2, 0.3}, {"AA", 0.3, 0.5}, {"HH", 0.5, 0.58}, {"IY", 0.58, 0.75},
+                {"B", 0.75, 0.83}, {"IY", 0.83, 1.0}, {"SIL", 1.0, 1.2}};
+    LipSyncParams params;
+    params.source = LipSyncSource::Phonetic;
+    const LipSync lips = schedule_lipsync(a, params);
+    auto jaw = [&](double t) { return lips.jaw_open.values[static_cast<std::size_t>(std::lround(t / 0.01))]; };
+    CHECK(jaw(0.1) == 0.0f);                 // pause
+    for (double t = 0.21; t < 0.29; t += 0.01) CHECK(jaw(t) == 0.0f);  // /m/ shut the whole phone
+    for (double t = 0.76; t < 0.81; t += 0.01) CHECK(jaw(t) == 0.0f);  // /b/ shut until its burst
+    CHECK(jaw(0.4) > 0.8f);                  // open /a/
+    CHECK(jaw(0.66) < jaw(0.4) - 0.3f);      // close /i/ well below it
+    CHECK(jaw(0.66) > 0.2f);                 // but open
+    CHECK(jaw(1.15) == 0.0f);
+    const auto pp = std::count_if(lips.consonants.begin(), lips.consonants.end(), [](const MouthEvent& e) { return e.shape == "PP"; });
+    CHECK(pp == 2);
+    REQUIRE(lips.vowel_visemes.size() == 3);
+    CHECK(lips.vowel_visemes[0].shape == "aa");
+    CHECK(lips.vowel_visemes[1].shape == "I");
+    // /h/ before a close vowel is no wider than that vowel.
+    CHECK(jaw(0.54) <= jaw(0.4));
+}
+
+TEST_CASE("Profile lipsync.source takes phonetic and transcript; --transcript wins and conflicts are usage errors", "[phones]") {
+    CHECK(parse_profile(R"({"version": 1, "lipsync": {"source": "phonetic"}})", "p.json").lipsync.source == LipSyncSource::Phonetic);
+    CHECK(resolve_lipsync_source(LipSyncSource::Acoustic, LipSyncSource::Phonetic, false) == LipSyncSource::Phonetic);
+    CHECK(resolve_lipsync_source(LipSyncSource::Phonetic, std::nullopt, true) == LipSyncSource::Transcript);
+    CHECK(resolve_lipsync_source(LipSyncSource::Phonetic, std::nullopt, false) == LipSyncSource::Phonetic);
+    CHECK_THROWS_AS(resolve_lipsync_source(LipSyncSource::Transcript, std::nullopt, false), Error);
+    CHECK_THROWS_AS(resolve_lipsync_source(LipSyncSource::Acoustic, LipSyncSource::Acoustic, true), Error);
+}
+
+TEST_CASE("Phonetic: pocketsphinx hears the bilabials of an espeak-ng utterance, and none where there are none", "[phones]") {
+    PROMANIM_REQUIRE_TOOL("espeak-ng");
+    REQUIRE_PHONE_MODELS();
+    test::TempDir dir("phones-bilabial");
+    // 12 bilabials (b b p m b b p m b p m b) against a sentence with none.
+    const Audio with = speak(dir, "with", "Bob put my baby's pram by the pub, mum.");
+    const Audio without = speak(dir, "without", "The cat sat on the dirt at the dark lake.");
+    const SpeechAnalysis aw = analyse_speech(with, AnalysisParams{}), ao = analyse_speech(without, AnalysisParams{});
+    const auto pw = recognise_phones(with, aw, {});
+    const auto po = recognise_phones(without, ao, {});
+    INFO("recognised bilabials: " << count_bilabials(pw) << " of 12, " << count_bilabials(po) << " in the control");
+    CHECK(count_bilabials(pw) >= 9);
+    CHECK(count_bilabials(po) <= 1);
+    // In time order, inside the audio, not overlapping.
+    for (std::size_t i = 0; i < pw.size(); ++i) {
+        CHECK(pw[i].start_s < pw[i].end_s);
+        CHECK(pw[i].end_s <= aw.duration_s + 1e-9);
+        if (i) CHECK(pw[i].start_s >= pw[i - 1].end_s - 1e-9);
+    }
+}
+
+TEST_CASE("Transcript: forced alignment places the phones near the truth of a corpus utterance", "[phones]") {
+    PROMANIM_REQUIRE_SHARED();
+    REQUIRE_PHONE_MODELS();
+    const std::filesystem::path base = *test::shared_dir() / "corpus-dev" / "slt_s01";
+    const nlohmann::json truth = nlohmann::json::parse(test::read_text(base.string() + ".json"));
+    const Audio audio = decode_audio(base.string() + ".wav", DecodeParams{});
+    const auto words = transcript_phones(truth.at("text").get<std::string>(), find_phone_models());
+    const auto aligned = align_transcript(audio, words, {});
+    REQUIRE_FALSE(aligned.empty());
+    // Each true phone (Festival's times, a different synthesiser and lexicon) against the aligned phone of
+    // the same name nearest to it: onsets within 30 ms in the median, and for nearly all.
+    std::vector<double> errors;
+    for (const auto& t : truth.at("phones")) {
+        std::string name = t.at("phone").get<std::string>();
+        std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
+        if (!is_arpabet_phone(name) || name == "SIL") continue;
+        double best = 1e9;
+        for (const TimedPhone& p : aligned)
+            if (p.phone == name) best = std::min(best, std::abs(p.start_s - t.at("start").get<double>()));
+        if (best < 1e9) errors.push_back(best);
+    }
+    REQUIRE(errors.size() >= 25);
+    std::sort(errors.begin(), errors.end());
+    const double median = errors[errors.size() / 2];
+    const double p90 = errors[errors.size() * 9 / 10];
+    INFO("onset error median " << median * 1000 << " ms, 90th percentile " << p90 * 1000 << " ms over " << errors.size());
+    CHECK(median <= 0.030);
+    CHECK(p90 <= 0.060);
+}
+
+TEST_CASE("Transcript that is not this recording's falls back to recognition with a warning", "[phones]") {
+    PROMANIM_REQUIRE_TOOL("espeak-ng");
+    REQUIRE_PHONE_MODELS();
+    test::TempDir dir("phones-fallback");
+    const Audio audio = speak(dir, "short", "Bob put my baby's pram by the pub.");
+    const SpeechAnalysis a = analyse_speech(audio, AnalysisParams{});
+    std::vector<std::string> warnings;
+    const auto long_text = "This is an entirely different and much longer text that was never spoken in the recording at all, "
+                           "with many more words than the audio could possibly hold in its short duration of speech.";
+    const auto phones = timed_phones(audio, a, LipSyncSource::Transcript, long_text, {}, warnings);
+    CHECK_FALSE(phones.empty());
+    REQUIRE(warnings.size() == 1);
+    CHECK(warnings[0].find("could not be aligned") != std::string::npos);
+}
+
+TEST_CASE("Bad transcripts exit 3 naming the file, with no output", "[phones][cli]") {
+    test::TempDir dir("phones-bad");
+    const std::filesystem::path out = dir / "out.glb";
+    const std::filesystem::path empty = dir / "empty.txt", latin1 = dir / "latin1.txt", blank = dir / "blank.txt";
+    test::write_text(empty, "");
+    test::write_text(latin1, "caf\xe9 au lait\n");  // ISO-8859-1, not UTF-8
+    test::write_text(blank, " \n\t .,;\n");
+    for (const auto& [file, what] : {std::pair{dir / "missing.txt", std::string("not found")},
+                                     {empty, std::string("empty")}, {latin1, std::string("not UTF-8")},
+                                     {blank, std::string("empty")}}) {
+        for (const bool analyze : {false, true}) {
+            std::vector<std::string> args = analyze ? std::vector<std::string>{"analyze", test::example_speech().string(), "-o",
+                                                                              (dir / "tags.json").string()}
+                                                    : std::vector<std::string>{test::example_speech().string(), "--rig",
+                                                                              test::bundled_rig().string(), "--profile",
+                                                                              test::bundled_profile().string(), "-o", out.string()};
+            args.insert(args.end(), {"--transcript", file.string()});
+            const auto r = test::run_promanim(args);
+            INFO(r.err);
+            CHECK(r.exit_code == 3);
+            CHECK(r.err.find(file.string()) != std::string::npos);
+            CHECK(r.err.find(what) != std::string::npos);
+            CHECK_FALSE(std::filesystem::exists(out));
+            CHECK_FALSE(std::filesystem::exists(dir / "tags.json"));
+        }
+    }
+    // --transcript with --lipsync acoustic is a contradiction: a usage error.
+    const auto r = test::run_promanim({test::example_speech().string(), "--rig", test::bundled_rig().string(), "--profile",
+                                       test::bundled_profile().string(), "-o", out.string(), "--transcript",
+                                       (dir / "missing.txt").string(), "--lipsync", "acoustic"});
+    CHECK(r.exit_code == 2);
+    CHECK_FALSE(std::filesystem::exists(out));
+}
+
+TEST_CASE("Missing pocketsphinx models exit 7 naming the package, with no output", "[phones][cli]") {
+    test::TempDir dir("phones-models");
+    ::setenv("PROMANIM_POCKETSPHINX_MODEL", (dir / "nowhere").c_str(), 1);
+    const auto r = test::run_promanim({test::example_speech().string(), "--rig", test::bundled_rig().string(), "--profile",
+                                       test::bundled_profile().string(), "-o", (dir / "out.glb").string(), "--lipsync", "phonetic"});
+    ::unsetenv("PROMANIM_POCKETSPHINX_MODEL");
+    INFO(r.err);
+    CHECK(r.exit_code == 7);
+    CHECK(r.err.find("pocketsphinx-en-us") != std::string::npos);
+    CHECK_FALSE(std::filesystem::exists(dir / "out.glb"));
+}
+
+TEST_CASE("Phonetic and transcript runs are byte-identical, whatever the thread count", "[phones][determinism]") {
+    REQUIRE_PHONE_MODELS();
+    const Audio audio = decode_audio(test::example_speech(), DecodeParams{});
+    const SpeechAnalysis a = analyse_speech(audio, AnalysisParams{});
+    REQUIRE(utterance_spans(a, 0.5).size() >= 2);  // several utterances, so threads share them out
+    const auto one = recognise_phones(audio, a, {1, false});
+    const auto four = recognise_phones(audio, a, {4, false});
+    REQUIRE(one.size() == four.size());
+    for (std::size_t i = 0; i < one.size(); ++i) {
+        CHECK(one[i].phone == four[i].phone);
+        CHECK(one[i].start_s == four[i].start_s);
+        CHECK(one[i].end_s == four[i].end_s);
+    }
+    test::TempDir dir("phones-determinism");
+    const std::filesystem::path transcript = dir / "speech.txt";
+    // The example's words: its SSML source without the markup.
+    test::write_text(transcript, std::regex_replace(test::read_text(test::source_dir() / "examples" / "speech.ssml"),
+                                                    std::regex("<[^>]*>"), " "));
+    for (const std::vector<std::string>& mode : {std::vector<std::string>{"--lipsync", "phonetic"},
+                                                 std::vector<std::string>{"--transcript", transcript.string()}}) {
+        std::string first;
+        for (int run = 0; run < 2; ++run) {
+            std::vector<std::string> args{test::example_speech().string(), "--rig", test::bundled_rig().string(), "--profile",
+                                          test::bundled_profile().string(), "-o", (dir / "out.glb").string(),
+                                          "--tags-out", (dir / "tags.json").string(), "-q"};
+            args.insert(args.end(), mode.begin(), mode.end());
+            const auto r = test::run_promanim(args);
+            INFO(r.err);
+            REQUIRE(r.exit_code == 0);
+            const std::string bytes = read_bytes(dir / "out.glb") + read_bytes(dir / "tags.json");
+            if (run == 0) first = bytes;
+            else CHECK(bytes == first);
+        }
+        CHECK(test::read_text(dir / "tags.json").find("\"phones\"") != std::string::npos);
+    }
+}

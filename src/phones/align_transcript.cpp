@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <mutex>
 #include <set>
@@ -161,10 +162,12 @@ std::vector<TimedPhone> align_transcript(const Audio& audio, const std::vector<s
     std::vector<TimedPhone> out;
     if (words.empty()) return out;
     const PhoneModels models = find_phone_models();
+    // Wide beams: the grammar allows one path, and the recognition beams (1e-20) prune it away in
+    // the middle of a long word ("Final result does not match the grammar").
     // Started in allphone mode with an empty dictionary: without a search of its own pocketsphinx would
     // load the full word language model and CMUdict, seconds of start-up this never uses.
     const phones::Decoder decoder({"-hmm", models.hmm.string(), "-allphone", models.phone_lm.string(), "-dict", "/dev/null",
-                                   "-beam", "1e-20", "-pbeam", "1e-20", "-remove_silence", "no", "-samprate", "16000",
+                                   "-beam", "1e-60", "-pbeam", "1e-60", "-wbeam", "1e-40", "-remove_silence", "no", "-samprate", "16000",
                                    "-fsgusefiller", "no", "-bestpath", "no"},
                                   options.verbose);
     ps_decoder_t* ps = decoder.get();
@@ -196,7 +199,14 @@ std::vector<TimedPhone> align_transcript(const Audio& audio, const std::vector<s
     // recording does not fit the transcript (another text, a cut recording).
     std::size_t spoken = 0;
     for (const TimedPhone& p : out) spoken += p.phone != "SIL";
-    if (spoken != expected) out.clear();
+    if (spoken != expected) {
+        if (options.verbose) {
+            std::string path;
+            for (const TimedPhone& p : out) path += " " + p.phone;
+            std::cerr << "promanim: alignment reached " << spoken << " of the transcript's " << expected << " phones:" << path << "\n";
+        }
+        out.clear();
+    }
     return out;
 }
 

@@ -47,20 +47,24 @@ std::vector<TimedPhone> Decoder::decode(const std::vector<std::int16_t>& samples
     std::vector<TimedPhone> out;
     if (samples.empty()) return out;
     if (ps_start_utt(ps) < 0) throw Error(ErrorKind::Internal, "pocketsphinx could not start an utterance");
-    // full_utt = TRUE: the whole utterance at once, so cepstral mean normalisation sees all of it.
-    if (ps_process_raw(ps, samples.data(), samples.size(), FALSE, TRUE) < 0) {
-        ps_end_utt(ps);
-        throw Error(ErrorKind::Internal, "pocketsphinx could not process an utterance");
-    }
+    // In blocks, as pocketsphinx_continuous feeds it: the whole utterance in one call (full_utt)
+    // takes another feature path whose phones are much worse (on a corpus sentence, "quick brown fox"
+    // became "AW Y G AA").
+    constexpr std::size_t kBlock = 2048;
+    for (std::size_t at = 0; at < samples.size(); at += kBlock)
+        if (ps_process_raw(ps, samples.data() + at, std::min(kBlock, samples.size() - at), FALSE, FALSE) < 0) {
+            ps_end_utt(ps);
+            throw Error(ErrorKind::Internal, "pocketsphinx could not process an utterance");
+        }
     ps_end_utt(ps);
     if (!ps_get_hyp(ps, nullptr)) return out;
     const int frame_rate = cmd_ln_int32_r(config_.get(), "-frate");
     for (ps_seg_t* seg = ps_seg_iter(ps); seg; seg = ps_seg_next(seg)) {
         int first = 0, last = 0;
         ps_seg_frames(seg, &first, &last);
-        // The finite-state search starts its path with a null transition: no word, no frames.
+        // The finite-state search also lists each skipped optional word as "(NULL)".
         const char* name = ps_seg_word(seg);
-        if (!name || first < 0 || last < first) continue;
+        if (!name || std::string(name) == "(NULL)" || first < 0 || last < first) continue;
         std::string word = name;
         // Fillers (<sil>, [NOISE], +SPN+...) and the silence phone are silence to the mouth.
         if (word.empty() || word[0] == '<' || word[0] == '[' || word[0] == '+' || word == "SIL" || word == "sil")

@@ -162,12 +162,13 @@ std::vector<TimedPhone> align_transcript(const Audio& audio, const std::vector<s
     std::vector<TimedPhone> out;
     if (words.empty()) return out;
     const PhoneModels models = find_phone_models();
-    // Wide beams: the grammar allows one path, and the recognition beams (1e-20) prune it away in
-    // the middle of a long word ("Final result does not match the grammar").
+    // Wide beams: the grammar allows essentially one path, and narrower ones (the recognition's 1e-20,
+    // even 1e-60) pruned it away on a third of the dev corpus ("Final result does not match the
+    // grammar"); a linear grammar keeps few states alive even so.
     // Started in allphone mode with an empty dictionary: without a search of its own pocketsphinx would
     // load the full word language model and CMUdict, seconds of start-up this never uses.
     const phones::Decoder decoder({"-hmm", models.hmm.string(), "-allphone", models.phone_lm.string(), "-dict", "/dev/null",
-                                   "-beam", "1e-60", "-pbeam", "1e-60", "-wbeam", "1e-40", "-remove_silence", "no", "-samprate", "16000",
+                                   "-beam", "1e-120", "-pbeam", "1e-120", "-wbeam", "1e-100", "-remove_silence", "no", "-samprate", "16000",
                                    "-fsgusefiller", "no", "-bestpath", "no"},
                                   options.verbose);
     ps_decoder_t* ps = decoder.get();

@@ -84,8 +84,11 @@ std::vector<TimedPhone> recognise_phones(const Audio& audio, const SpeechAnalysi
     std::mutex failure_mutex;
     auto work = [&] {
         try {
-            const phones::Decoder decoder(args, options.verbose);
             for (std::size_t i; (i = next.fetch_add(1)) < spans.size();) {
+                // A decoder per span: pocketsphinx's live cepstral mean carries over from one utterance
+                // to the next, so a reused decoder's phones would depend on which spans it decoded
+                // before (1 thread gave 214 phones on the example, 4 threads 333).
+                const phones::Decoder decoder(args, options.verbose);
                 const auto first = static_cast<std::size_t>(std::llround(spans[i].first * 16000.0));
                 const auto last = std::min(pcm.size(), static_cast<std::size_t>(std::llround(spans[i].second * 16000.0)));
                 if (first >= last) continue;

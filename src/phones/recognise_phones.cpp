@@ -3,8 +3,8 @@
 // for phone timing (-beam/-pbeam 1e-20, -lw 2.0). Two things keep the timings right: silence is not
 // removed from the feature stream (-remove_silence no: the voice activity detector would drop frames
 // and every later time would be early), and each span between pauses is its own utterance (one
-// stream over a long file drifts). The spans are independent, so they are decoded on every core, one
-// decoder per thread, and stored by span index: the result does not depend on the thread count.
+// stream over a long file drifts). The spans are independent, so they are decoded on every core, a
+// fresh decoder per span, and stored by span index: the result does not depend on the thread count.
 #include <algorithm>
 #include <atomic>
 #include <cstdlib>

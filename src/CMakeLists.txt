@@ -62,6 +62,11 @@ add_library(promanim_core STATIC
   profile/character_set.cpp
   schedule/schedule.cpp
   schedule/lipsync.cpp
+  schedule/lipsync_phones.cpp
+  phones/decoder.cpp
+  phones/phone_inventory.cpp
+  phones/recognise_phones.cpp
+  phones/align_transcript.cpp
   schedule/rhubarb.cpp
   schedule/blinks.cpp
   schedule/breaths.cpp
@@ -102,6 +107,7 @@ target_link_libraries(promanim_core
   PUBLIC glm::glm PkgConfig::NETTLE
   PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json Eigen3::Eigen PkgConfig::SNDFILE PkgConfig::SAMPLERATE
           ZLIB::ZLIB  # the watchable review page compresses the model it embeds
+          promanim_pocketsphinx PkgConfig::ESPEAKNG
           # Only gltf/meshopt_views.cpp includes meshoptimizer.h (whose API macro defaults to nothing), so
           # the library is linked without its usage requirements: they would change every file's flags.
           $<LINK_ONLY:meshoptimizer::meshoptimizer>)

@@ -204,7 +204,10 @@ struct AnimationParams {
     bool keep_rig_animations = true;    // keep the rig's own clips in the output
 };
 
-enum class LipSyncSource { Acoustic, Amplitude };
+// Phonetic and Transcript time the mouth from phones (src/phones/, pocketsphinx; docs/scheduler.md
+// "Lip-sync sources"); the command line's --lipsync and --transcript override the profile's choice.
+enum class LipSyncSource { Acoustic, Amplitude, Phonetic, Transcript };
+const char* to_string(LipSyncSource source);
 
 struct LipSyncParams {
     bool enabled = true;
@@ -243,6 +246,7 @@ struct LipSyncParams {
     double min_shape_ms = 60.0;       // consonant shapes (FF, SS, nn) are held at least this long; [0, 300] ms
     double max_jaw_speed = 40.0;      // openness per second the jaw can change by: larger jumps pass through
                                       // in-between heights; [2, 1000] /s
+    double lip_consonant_open = 0.1;  // phone sources: jaw openness on /f v/ (lip to teeth) and /w/ (rounded); [0, 0.5]
 };
 
 enum class BlinkInterval { IType, Normal, JType };

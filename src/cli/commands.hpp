@@ -3,6 +3,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -55,6 +56,15 @@ void add_output_choice_options(CLI::App& app, OutputChoiceOptions& options);
 OutputChoices output_choices(const OutputChoiceOptions& options);
 // --vrma FILE (the main command and bake; batch writes one output per job).
 void add_vrma_option(CLI::App& app, std::string& path);
+
+// --lipsync acoustic|phonetic and --transcript FILE, shared by animate and analyze; read back with
+// lipsync_choice() after parsing.
+struct LipSyncOptions {
+    std::string source;
+    std::string transcript;
+};
+void add_lipsync_options(CLI::App& app, LipSyncOptions& options);
+std::optional<LipSyncSource> lipsync_choice(const LipSyncOptions& options);
 
 // Locale-independent seconds with millisecond precision for messages.
 std::string format_seconds(double s);

@@ -25,7 +25,8 @@ void merge_consonants(std::vector<MouthEvent>& mouth, const std::vector<MouthEve
     }
     for (const MouthEvent& e : consonants) {
         const bool shown = e.shape == "PP" ? shows.viseme_PP : e.shape == "FF" ? shows.viseme_FF
-                         : e.shape == "SS" ? shows.viseme_SS : shows.viseme_nn;
+                         : e.shape == "SS" ? shows.viseme_SS : e.shape == "U" ? shows.viseme_U
+                         : e.shape == "O" ? shows.viseme_O : shows.viseme_nn;
         if (shown) vowels.push_back(e);
     }
     std::stable_sort(vowels.begin(), vowels.end(), [](const MouthEvent& x, const MouthEvent& y) { return x.start_s < y.start_s; });
@@ -56,6 +57,8 @@ SchedulerParams scheduler_params(const Profile& profile) {
     s.viseme_FF = driven(c.viseme_FF);
     s.viseme_SS = driven(c.viseme_SS);
     s.viseme_nn = driven(c.viseme_nn);
+    s.viseme_U = driven(c.viseme_U);
+    s.viseme_O = driven(c.viseme_O);
     s.look_morphs = driven(c.look_up) || driven(c.look_down) || driven(c.look_left) || driven(c.look_right);
     return p;
 }
@@ -75,6 +78,14 @@ Schedule schedule_behaviour(const SpeechAnalysis& analysis, const Rig& rig, cons
     if (shows.brow_raise || (params.brows.frowns && shows.brow_frown)) schedule.brows = schedule_brows(analysis, params.brows);
     if (shows.mouth_shape || shows.vowel_visemes)
         schedule.mouth = schedule_mouth(analysis, params.mouth, shows.vowel_visemes);
+    // With phones the vowel's identity is known: its viseme replaces the one its formants suggested.
+    if (shows.vowel_visemes && params.mouth.visemes)
+        for (MouthEvent& m : schedule.mouth)
+            for (const MouthEvent& v : lips.vowel_visemes)
+                if (v.start_s <= m.peak_s && m.peak_s < v.end_s) {
+                    m.shape = v.shape;
+                    break;
+                }
     merge_consonants(schedule.mouth, lips.consonants, shows);
     if (!params.gaze.eyes.empty() || shows.look_morphs) schedule.gaze = schedule_gaze(analysis, rig, params.gaze, seed);
     schedule.breaths = schedule_breaths(analysis, params.base);

@@ -879,6 +879,8 @@ TEST_CASE("breaths: inhales in the pauses ending as speech resumes, resting brea
     // A malformed breath is refused.
     s.breaths.push_back({29.0, 28.0, 29.5});
     CHECK_FALSE(validate(s).empty());
+}
+
 namespace {
 
 SpeechAnalysis analyse_file(const std::filesystem::path& wav) {

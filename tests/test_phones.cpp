@@ -109,7 +109,7 @@ TEST_CASE("Phone lip sync: bilabials shut the jaw, vowels open it by height, /h/
     CHECK(jaw(0.54) <= jaw(0.4));
 }
 
-TEST_CASE("Profile lipsync.source takes phonetic and transcript; --transcript wins and conflicts are usage errors", "[phones]") {
+TEST_CASE("Profile lipsync.source takes phonetic and transcript, --transcript wins and conflicts are usage errors", "[phones]") {
     CHECK(parse_profile(R"({"version": 1, "lipsync": {"source": "phonetic"}})", "p.json").lipsync.source == LipSyncSource::Phonetic);
     CHECK(resolve_lipsync_source(LipSyncSource::Acoustic, LipSyncSource::Phonetic, false) == LipSyncSource::Phonetic);
     CHECK(resolve_lipsync_source(LipSyncSource::Phonetic, std::nullopt, true) == LipSyncSource::Transcript);

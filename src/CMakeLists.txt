@@ -62,6 +62,7 @@ add_library(promanim_core STATIC
   profile/character_set.cpp
   schedule/schedule.cpp
   schedule/lipsync.cpp
+  schedule/mouth_curves.cpp
   schedule/lipsync_phones.cpp
   phones/decoder.cpp
   phones/phone_inventory.cpp

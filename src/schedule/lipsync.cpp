@@ -25,6 +25,7 @@
 #include <deque>
 
 #include "promanim/schedule.hpp"
+#include "schedule/mouth_curves.hpp"
 
 namespace promanim {
 
@@ -35,28 +36,6 @@ float percentile(std::vector<float> values, double q) {
     const auto k = static_cast<std::size_t>(std::floor(q * static_cast<double>(values.size() - 1)));
     std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
     return values[k];
-}
-
-std::vector<float> gaussian_smooth(const std::vector<float>& x, double sigma_frames) {
-    if (sigma_frames < 0.5 || x.size() < 2) return x;
-    const auto radius = static_cast<std::ptrdiff_t>(std::ceil(3.0 * sigma_frames));
-    std::vector<double> kernel(static_cast<std::size_t>(2 * radius + 1));
-    for (std::ptrdiff_t k = -radius; k <= radius; ++k)
-        kernel[static_cast<std::size_t>(k + radius)] = std::exp(-0.5 * static_cast<double>(k * k) / (sigma_frames * sigma_frames));
-    const auto n = static_cast<std::ptrdiff_t>(x.size());
-    std::vector<float> y(x.size());
-    for (std::ptrdiff_t i = 0; i < n; ++i) {
-        // Renormalise at the edges instead of padding: padding with zeros would pull the first and
-        // last frames towards closed, padding with copies would invent sound.
-        double sum = 0.0, weight = 0.0;
-        for (std::ptrdiff_t k = std::max(-radius, -i); k <= std::min(radius, n - 1 - i); ++k) {
-            const double w = kernel[static_cast<std::size_t>(k + radius)];
-            sum += w * x[static_cast<std::size_t>(i + k)];
-            weight += w;
-        }
-        y[static_cast<std::size_t>(i)] = static_cast<float>(sum / weight);
-    }
-    return y;
 }
 
 // Largest value within `radius` frames of each frame (a monotonic deque: linear time).
@@ -297,16 +276,8 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
     open = gaussian_smooth(open, sigma);
 
     const double close_s = params.close_ms / 1000.0, release_s = params.release_ms / 1000.0;
+    shut_on_closures(open, jaw, closures, close_s, release_s);
     for (const auto& [close, release] : closures) {
-        const auto first = static_cast<std::size_t>(std::max(0.0, std::floor((close - close_s - jaw.start_s) / jaw.step_s)));
-        for (std::size_t i = first; i < n; ++i) {
-            const double t = jaw.time_at(i);
-            if (t > release + release_s) break;
-            double gain = 0.0;
-            if (t < close) gain = close_s > 0.0 ? (close - t) / close_s : 1.0;
-            else if (t > release) gain = release_s > 0.0 ? (t - release) / release_s : 1.0;
-            open[i] = static_cast<float>(open[i] * std::clamp(gain, 0.0, 1.0));
-        }
         MouthEvent e;
         e.start_s = std::max(0.0, close - close_s);
         e.peak_s = std::max(close, e.start_s + 1e-3);

@@ -21,6 +21,7 @@
 
 #include "promanim/phones.hpp"
 #include "promanim/schedule.hpp"
+#include "schedule/mouth_curves.hpp"
 
 namespace promanim {
 
@@ -71,26 +72,6 @@ VowelShape vowel_shape(const std::string& p, const LipSyncParams& params) {
     if (p == "OY") return {mid, close, "O", true};
     if (p == "IH" || p == "IY") return {close, close, "I", false};
     return {close, close, "U", true};  // UH UW
-}
-
-std::vector<float> gaussian_smooth(const std::vector<float>& x, double sigma_frames) {
-    if (sigma_frames < 0.5 || x.size() < 2) return x;
-    const auto radius = static_cast<std::ptrdiff_t>(std::ceil(3.0 * sigma_frames));
-    std::vector<double> kernel(static_cast<std::size_t>(2 * radius + 1));
-    for (std::ptrdiff_t k = -radius; k <= radius; ++k)
-        kernel[static_cast<std::size_t>(k + radius)] = std::exp(-0.5 * static_cast<double>(k * k) / (sigma_frames * sigma_frames));
-    const auto n = static_cast<std::ptrdiff_t>(x.size());
-    std::vector<float> y(x.size());
-    for (std::ptrdiff_t i = 0; i < n; ++i) {
-        double sum = 0.0, weight = 0.0;  // renormalised at the edges, as the acoustic jaw
-        for (std::ptrdiff_t k = std::max(-radius, -i); k <= std::min(radius, n - 1 - i); ++k) {
-            const double w = kernel[static_cast<std::size_t>(k + radius)];
-            sum += w * x[static_cast<std::size_t>(i + k)];
-            weight += w;
-        }
-        y[static_cast<std::size_t>(i)] = static_cast<float>(sum / weight);
-    }
-    return y;
 }
 
 MouthEvent shape_event(const char* shape, double start, double peak, double release, double end, double duration) {
@@ -216,16 +197,8 @@ LipSync schedule_lipsync_phones(const SpeechAnalysis& analysis, const LipSyncPar
     open = gaussian_smooth(open, params.smoothing_ms / 1000.0 / jaw.step_s);
 
     const double close_s = params.close_ms / 1000.0, release_s = params.release_ms / 1000.0;
+    shut_on_closures(open, jaw, closures, close_s, release_s);
     for (const auto& [close, release] : closures) {
-        const auto first = static_cast<std::size_t>(std::max(0.0, std::floor((close - close_s - jaw.start_s) / jaw.step_s)));
-        for (std::size_t i = first; i < n; ++i) {
-            const double t = jaw.time_at(i);
-            if (t > release + release_s) break;
-            double gain = 0.0;
-            if (t < close) gain = close_s > 0.0 ? (close - t) / close_s : 1.0;
-            else if (t > release) gain = release_s > 0.0 ? (t - release) / release_s : 1.0;
-            open[i] = static_cast<float>(open[i] * std::clamp(gain, 0.0, 1.0));
-        }
         MouthEvent e = shape_event("PP", close - close_s, close, release, release + release_s, duration);
         if (e.end_s > e.release_s && e.start_s < e.peak_s) out.consonants.push_back(e);
     }

@@ -67,7 +67,11 @@ endif()
 
 add_subdirectory(src)
 add_subdirectory(rigs/generator)
-add_subdirectory(bench)
+# Benchmarks measure the normal build; under the sanitizers they would measure the sanitizers, so the
+# sanitizer build (CI's second pass) spends no time compiling them.
+if(NOT PROMANIM_SANITIZE)
+  add_subdirectory(bench)
+endif()
 if(PROMANIM_FUZZ)
   add_subdirectory(fuzz)
 endif()

@@ -13,25 +13,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 sanitize="${PROMANIM_SANITIZE:-1}"
 
-# The build needs only the build packages. The test tools (Blender alone takes about three minutes to
-# install on a fresh machine) install in the background while the first build compiles, and the
-# tests wait for them. On any exit the installer is waited for, never killed halfway through dpkg.
-scripts/setup.sh --build
-setup_log="$(mktemp "${TMPDIR:-/tmp}/promanim-setup.XXXXXX")"
-scripts/setup.sh >"$setup_log" 2>&1 &
-setup_pid=$!
-trap 'wait "$setup_pid" 2>/dev/null || true; rm -f "$setup_log"' EXIT
-test_tools_ready() {
-  [[ -z "${setup_pid:-}" ]] && return 0
-  local status=0
-  wait "$setup_pid" || status=$?
-  sed 's/^/  /' "$setup_log"
-  setup_pid=""
-  if ((status)); then
-    echo "test: FAILED: scripts/setup.sh could not install the test tools (exit $status)" >&2
-    return 1
-  fi
-}
+# Everything first, in the foreground: the build embeds three.js from node_modules (npm ci, here) when
+# it configures, so the test tools cannot install behind the first build.
+scripts/setup.sh
 
 # Runs ctest in a build folder, then fails if any test skipped for a missing tool.
 run_suite() {
@@ -57,12 +41,10 @@ run_suite() {
 
 if [[ "$sanitize" != only ]]; then
   scripts/build.sh
-  test_tools_ready
   run_suite build
 fi
 if [[ "$sanitize" != 0 ]]; then
   echo "test: the same suite under AddressSanitizer + UBSan (build-asan/)"
   PROMANIM_BUILD_DIR=build-asan scripts/build.sh -DPROMANIM_SANITIZE=ON
-  test_tools_ready
   run_suite build-asan
 fi

@@ -17,6 +17,10 @@ struct Track {
     std::vector<float> values;          // frames.size() * components
 };
 
+// A track keyed on every frame 0..frame_count-1, its values still to be filled: what the baker and the
+// VRM animation writer both start from before key reduction.
+Track every_frame_track(int node, TrackPath path, std::size_t components, std::int32_t frame_count);
+
 struct Tracks {
     double fps = 30.0;
     std::int32_t last_frame = 0;        // the frame at or after the end of the audio

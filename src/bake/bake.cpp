@@ -76,12 +76,7 @@ public:
         for (const auto& [n, v] : rotations_) nodes.insert(n);
         for (const auto& [n, v] : weights_) nodes.insert(n);
         auto track = [this](int node, TrackPath path, std::size_t components, std::vector<float> values) {
-            Track t;
-            t.node = node;
-            t.path = path;
-            t.components = components;
-            t.frames.resize(static_cast<std::size_t>(frames_));
-            for (std::int32_t f = 0; f < frames_; ++f) t.frames[static_cast<std::size_t>(f)] = f;
+            Track t = every_frame_track(node, path, components, frames_);
             t.values = std::move(values);
             return t;
         };

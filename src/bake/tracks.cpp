@@ -15,6 +15,16 @@ const char* to_string(TrackPath path) {
     return "?";
 }
 
+Track every_frame_track(int node, TrackPath path, std::size_t components, std::int32_t frame_count) {
+    Track t;
+    t.node = node;
+    t.path = path;
+    t.components = components;
+    t.frames.resize(static_cast<std::size_t>(frame_count));
+    for (std::int32_t f = 0; f < frame_count; ++f) t.frames[static_cast<std::size_t>(f)] = f;
+    return t;
+}
+
 std::size_t Tracks::key_count() const {
     std::size_t n = 0;
     for (const Track& t : tracks) n += t.frames.size();

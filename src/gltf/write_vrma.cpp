@@ -371,12 +371,7 @@ VrmaStats write_vrma(const RigDocument& doc, const VrmInfo& vrm, const Tracks& t
     out.fps = fps;
     out.last_frame = frames - 1;
     auto new_track = [&](int node, TrackPath path, std::size_t components) {
-        Track t;
-        t.node = node;
-        t.path = path;
-        t.components = components;
-        t.frames.resize(static_cast<std::size_t>(frames));
-        for (std::int32_t f = 0; f < frames; ++f) t.frames[static_cast<std::size_t>(f)] = f;
+        Track t = every_frame_track(node, path, components, frames);
         t.values.reserve(static_cast<std::size_t>(frames) * components);
         return t;
     };

@@ -11,6 +11,12 @@ endif()
 
 option(PROMANIM_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(PROMANIM_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# Unity build: each stage folder compiles as one translation unit (promanim_unity_groups() below), so
+# the heavy headers (nlohmann/json, CLI11, Catch2, tinygltf) and their template instantiations are
+# compiled once per stage instead of once per file. A build from scratch, which is what the quick start
+# and CI do (twice: normal and sanitizer), then takes about half the CPU time (docs/performance.md,
+# "Build time"). For editing and rebuilding one file at a time, configure with -DPROMANIM_UNITY_BUILD=OFF.
+option(PROMANIM_UNITY_BUILD "Compile each stage folder as one translation unit" ON)
 
 # Every dependency is a Debian package (scripts/setup.sh installs them).
 find_package(TinyGLTF REQUIRED)
@@ -64,6 +70,30 @@ if(PROMANIM_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
+
+# Gives every source of TARGET whose folder is FOLDER/... the unity group of that folder, so one stage's
+# files share a translation unit and never another stage's (names private to a stage may repeat
+# across stages). Sources with their own COMPILE_OPTIONS (the -O3 signal loops) stay separate, as CMake
+# keeps them; so does anything listed in SKIP_UNITY_BUILD_INCLUSION.
+function(promanim_unity_groups target)
+  if(NOT PROMANIM_UNITY_BUILD)
+    return()
+  endif()
+  set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+  get_target_property(sources ${target} SOURCES)
+  foreach(source IN LISTS sources)
+    # Generated sources (absolute paths into the build tree, e.g. the embedded three.js) stay separate.
+    if(IS_ABSOLUTE "${source}")
+      continue()
+    endif()
+    get_filename_component(folder "${source}" DIRECTORY)
+    if(folder STREQUAL "")
+      set(folder "${target}")
+    endif()
+    string(MAKE_C_IDENTIFIER "${target}_${folder}" group)
+    set_source_files_properties("${source}" TARGET_DIRECTORY ${target} PROPERTIES UNITY_GROUP "${group}")
+  endforeach()
+endfunction()
 
 add_subdirectory(src)
 add_subdirectory(rigs/generator)

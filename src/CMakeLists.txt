@@ -101,6 +101,7 @@ add_library(promanim_core STATIC
   rigmap/describe_rig.cpp
 )
 target_include_directories(promanim_core PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+promanim_unity_groups(promanim_core)
 target_compile_options(promanim_core PRIVATE ${PROMANIM_WARNINGS})
 target_compile_definitions(promanim_core PUBLIC PROMANIM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(promanim_core
@@ -153,6 +154,7 @@ add_library(promanim_cli OBJECT
 )
 target_compile_options(promanim_cli PRIVATE ${PROMANIM_WARNINGS})
 target_include_directories(promanim_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+promanim_unity_groups(promanim_cli)
 target_link_libraries(promanim_cli PRIVATE promanim_core CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 add_executable(promanim)

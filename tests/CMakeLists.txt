@@ -21,6 +21,17 @@ add_executable(promanim_tests
   motion_figures.cpp
 )
 target_include_directories(promanim_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+# Unity build (PROMANIM_UNITY_BUILD): the stage test files in three translation units of about equal
+# compile time, so both cores stay busy; test_main.cpp, which instantiates Catch2's runner, on its own.
+if(PROMANIM_UNITY_BUILD)
+  set_target_properties(promanim_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+  set_source_files_properties(test_support.cpp test_decode.cpp test_analysis.cpp test_profile.cpp test_schedule.cpp
+                              PROPERTIES UNITY_GROUP tests_signal)
+  set_source_files_properties(test_bake.cpp test_gltf.cpp test_rigmap.cpp motion_figures.cpp
+                              PROPERTIES UNITY_GROUP tests_rig)
+  set_source_files_properties(test_cli.cpp test_batch.cpp test_phones.cpp test_bad_input.cpp
+                              PROPERTIES UNITY_GROUP tests_command)
+endif()
 # The test code itself is not where the suite spends its time (promanim_core and the promanim it
 # spawns keep the project's flags): -O1 with line tables builds it in about 60 % of the CPU time of
 # -O2 -g, and Catch2's expression templates are most of what it compiles.

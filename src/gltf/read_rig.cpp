@@ -34,7 +34,7 @@ namespace {
 
 using json = nlohmann::ordered_json;
 
-[[noreturn]] void fail(const std::filesystem::path& rig, const std::string& problem) {
+[[noreturn]] void fail_rig(const std::filesystem::path& rig, const std::string& problem) {
     throw Error(ErrorKind::Rig, rig.string() + ": " + problem);
 }
 
@@ -42,19 +42,19 @@ using json = nlohmann::ordered_json;
 Bytes read_open_file(int fd, const std::filesystem::path& shown, std::uint64_t max_bytes,
                      const std::filesystem::path& rig, const std::string& what) {
     struct stat st {};
-    if (::fstat(fd, &st) != 0) fail(rig, "cannot read the size of " + what + " " + shown.string());
-    if (S_ISDIR(st.st_mode)) fail(rig, what + " " + shown.string() + " is a directory");
-    if (!S_ISREG(st.st_mode)) fail(rig, what + " " + shown.string() + " is not a regular file");
+    if (::fstat(fd, &st) != 0) fail_rig(rig, "cannot read the size of " + what + " " + shown.string());
+    if (S_ISDIR(st.st_mode)) fail_rig(rig, what + " " + shown.string() + " is a directory");
+    if (!S_ISREG(st.st_mode)) fail_rig(rig, what + " " + shown.string() + " is not a regular file");
     const auto size = static_cast<std::uint64_t>(st.st_size);
     if (size > max_bytes)
-        fail(rig, what + " " + shown.string() + " is " + std::to_string(size) + " bytes, over the limit of " +
+        fail_rig(rig, what + " " + shown.string() + " is " + std::to_string(size) + " bytes, over the limit of " +
                       std::to_string(max_bytes) + " (raise it with --max-rig-bytes)");
     Bytes bytes(static_cast<std::size_t>(size));
     std::size_t done = 0;
     while (done < bytes.size()) {
         const ssize_t n = ::read(fd, bytes.data() + done, bytes.size() - done);
         if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) fail(rig, "read error in " + what + " " + shown.string());
+        if (n <= 0) fail_rig(rig, "read error in " + what + " " + shown.string());
         done += static_cast<std::size_t>(n);
     }
     return bytes;
@@ -75,8 +75,8 @@ Bytes read_file(const std::filesystem::path& path, std::uint64_t max_bytes, cons
                 const std::string& what) {
     const FileDescriptor file(::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY));
     if (file.fd < 0) {
-        if (errno == ENOENT || errno == ENOTDIR) fail(rig, what + " " + path.string() + " not found");
-        fail(rig, "cannot open " + what + " " + path.string() + ": " + std::strerror(errno));
+        if (errno == ENOENT || errno == ENOTDIR) fail_rig(rig, what + " " + path.string() + " not found");
+        fail_rig(rig, "cannot open " + what + " " + path.string() + ": " + std::strerror(errno));
     }
     return read_open_file(file.fd, path, max_bytes, rig, what);
 }
@@ -113,12 +113,12 @@ Bytes read_beneath(const std::filesystem::path& folder, const std::filesystem::p
     const std::filesystem::path full = folder / relative;
     if (allow_outside) return read_file(full, max_bytes, rig, what);
     auto escapes = [&] {
-        fail(rig, what + " URI \"" + uri + "\" leads outside the rig's folder, to " + real_destination(full) +
+        fail_rig(rig, what + " URI \"" + uri + "\" leads outside the rig's folder, to " + real_destination(full) +
                       " (through a symbolic link); refused (--allow-links-outside-rig reads it anyway)");
     };
     const std::filesystem::path dir = folder.empty() ? std::filesystem::path(".") : folder;
     const FileDescriptor dir_fd(::open(dir.c_str(), O_PATH | O_DIRECTORY | O_CLOEXEC));
-    if (dir_fd.fd < 0) fail(rig, "cannot open the rig's folder " + dir.string() + ": " + std::strerror(errno));
+    if (dir_fd.fd < 0) fail_rig(rig, "cannot open the rig's folder " + dir.string() + ": " + std::strerror(errno));
     struct open_how how {};
     how.flags = O_RDONLY | O_CLOEXEC | O_NOCTTY;
     how.resolve = RESOLVE_BENEATH | RESOLVE_NO_MAGICLINKS;
@@ -137,8 +137,8 @@ Bytes read_beneath(const std::filesystem::path& folder, const std::filesystem::p
     }
     if (fd < 0) {
         if (errno == EXDEV || errno == ELOOP) escapes();
-        if (errno == ENOENT || errno == ENOTDIR) fail(rig, what + " " + full.string() + " not found");
-        fail(rig, "cannot open " + what + " " + full.string() + ": " + std::strerror(errno));
+        if (errno == ENOENT || errno == ENOTDIR) fail_rig(rig, what + " " + full.string() + " not found");
+        fail_rig(rig, "cannot open " + what + " " + full.string() + ": " + std::strerror(errno));
     }
     const FileDescriptor opened(fd);
     return read_open_file(fd, full, max_bytes, rig, what);
@@ -173,15 +173,15 @@ std::size_t json_nesting_depth(const std::string& text) {
 void check_buffer_view_json(const json& doc, std::size_t buffer_count, const std::filesystem::path& path) {
     if (!doc.contains("bufferViews")) return;
     const json& views = doc["bufferViews"];
-    if (!views.is_array()) fail(path, "\"bufferViews\" is not an array");
+    if (!views.is_array()) fail_rig(path, "\"bufferViews\" is not an array");
     auto check = [&](const json& ref, const std::string& what) {
-        if (!ref.is_object()) fail(path, what + " is not an object");
+        if (!ref.is_object()) fail_rig(path, what + " is not an object");
         if (!ref.contains("buffer") || !ref["buffer"].is_number_unsigned() ||
             ref["buffer"].get<std::uint64_t>() >= buffer_count)
-            fail(path, what + " does not name an existing buffer");
+            fail_rig(path, what + " does not name an existing buffer");
         for (const char* key : {"byteOffset", "byteLength", "byteStride"})
             if (ref.contains(key) && !ref[key].is_number_unsigned())
-                fail(path, what + " " + key + " is not a non-negative integer");
+                fail_rig(path, what + " " + key + " is not a non-negative integer");
     };
     for (std::size_t v = 0; v < views.size(); ++v) {
         const std::string what = "buffer view " + std::to_string(v);
@@ -234,13 +234,13 @@ public:
         if (a.sparse.isSparse) throw ClipDataUnavailable{"accessor " + std::to_string(index) + " is sparse"};
         const int per_element = tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(a.type));
         if (per_element <= 0 || static_cast<std::size_t>(per_element) != components)
-            fail(rig_, "accessor " + std::to_string(index) + " has " + std::to_string(per_element) +
+            fail_rig(rig_, "accessor " + std::to_string(index) + " has " + std::to_string(per_element) +
                            " components, expected " + std::to_string(components));
         // An accessor without a buffer view is all zeros by spec, so its count comes from nothing but
         // the JSON: "count": 1e15 made this allocate petabytes (tests/data/fuzz-regressions/
         // rig-zero-accessor-count.gltf). Such an accessor may be no larger than the rig size limit.
         if (a.bufferView < 0 && (a.count > max_bytes_ / (4 * components)))
-            fail(rig_, "accessor " + std::to_string(index) + " has no data but a count of " + std::to_string(a.count) +
+            fail_rig(rig_, "accessor " + std::to_string(index) + " has no data but a count of " + std::to_string(a.count) +
                            ", more than the rig size limit allows (raise it with --max-rig-bytes)");
         std::vector<float> out(a.count * components, 0.0f);
         if (a.bufferView < 0) return out;  // all zeros by spec
@@ -258,7 +258,7 @@ public:
         const tinygltf::Accessor& a = accessor(index);
         const std::string name = "accessor " + std::to_string(index);
         if (a.bufferView < 0 || static_cast<std::size_t>(a.bufferView) >= model_.bufferViews.size())
-            fail(rig_, name + " refers to buffer view " + std::to_string(a.bufferView) + ", which does not exist");
+            fail_rig(rig_, name + " refers to buffer view " + std::to_string(a.bufferView) + ", which does not exist");
         const tinygltf::BufferView& view = model_.bufferViews[static_cast<std::size_t>(a.bufferView)];
         // The view's bytes: decoded ones for a compressed view (exactly byteLength long, checked by
         // the decoder), else the view's range of its buffer.
@@ -270,16 +270,16 @@ public:
             view_data = it->second.data();
         } else {
             if (view.buffer < 0 || static_cast<std::size_t>(view.buffer) >= model_.buffers.size())
-                fail(rig_, "buffer view " + std::to_string(a.bufferView) + " refers to a missing buffer");
+                fail_rig(rig_, "buffer view " + std::to_string(a.bufferView) + " refers to a missing buffer");
             const tinygltf::Buffer& buffer = model_.buffers[static_cast<std::size_t>(view.buffer)];
             if (view.byteOffset > buffer.data.size() || view.byteLength > buffer.data.size() - view.byteOffset)
-                fail(rig_, "buffer view " + std::to_string(a.bufferView) + " points past the end of buffer " +
+                fail_rig(rig_, "buffer view " + std::to_string(a.bufferView) + " points past the end of buffer " +
                                std::to_string(view.buffer));
             view_data = buffer.data.data() + view.byteOffset;
         }
         const int comp_size = tinygltf::GetComponentSizeInBytes(static_cast<std::uint32_t>(a.componentType));
         const int comps = tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(a.type));
-        if (comp_size <= 0 || comps <= 0) fail(rig_, name + " has an invalid component type or type");
+        if (comp_size <= 0 || comps <= 0) fail_rig(rig_, name + " has an invalid component type or type");
         const std::size_t element = static_cast<std::size_t>(comp_size) * static_cast<std::size_t>(comps);
         const std::size_t stride = view.byteStride > 0 ? view.byteStride : element;
         // Checked without computing byteOffset + (count - 1) * stride + element, which a huge count
@@ -288,7 +288,7 @@ public:
         const bool fits = a.count == 0 || (a.byteOffset <= view.byteLength && element <= view.byteLength - a.byteOffset &&
                                            (a.count - 1) <= (view.byteLength - a.byteOffset - element) / stride);
         if (!fits)
-            fail(rig_, name + " points past its buffer view " + std::to_string(a.bufferView) + " (" +
+            fail_rig(rig_, name + " points past its buffer view " + std::to_string(a.bufferView) + " (" +
                            std::to_string(a.count) + " elements of " + std::to_string(element) + " bytes from byte " +
                            std::to_string(a.byteOffset) + ", the view has " + std::to_string(view.byteLength) + ")");
         return {view_data + a.byteOffset, stride};
@@ -297,7 +297,7 @@ public:
 private:
     const tinygltf::Accessor& accessor(int index) const {
         if (index < 0 || static_cast<std::size_t>(index) >= model_.accessors.size())
-            fail(rig_, "accessor " + std::to_string(index) + " does not exist");
+            fail_rig(rig_, "accessor " + std::to_string(index) + " does not exist");
         return model_.accessors[static_cast<std::size_t>(index)];
     }
 
@@ -347,7 +347,7 @@ void read_nodes(const tinygltf::Model& model, Rig& rig) {
         node.name = src.name;
         node.mesh = src.mesh;
         if (src.mesh >= static_cast<int>(model.meshes.size()))
-            fail(rig.source, "node " + std::to_string(i) + " refers to mesh " + std::to_string(src.mesh) +
+            fail_rig(rig.source, "node " + std::to_string(i) + " refers to mesh " + std::to_string(src.mesh) +
                                  ", which does not exist");
         if (src.matrix.size() == 16) {
             glm::dmat4 m = glm::make_mat4(src.matrix.data());
@@ -355,7 +355,7 @@ void read_nodes(const tinygltf::Model& model, Rig& rig) {
             glm::dvec4 perspective(0.0, 0.0, 0.0, 1.0);
             glm::dquat rotation(1.0, 0.0, 0.0, 0.0);
             if (!glm::decompose(m, scale, rotation, translation, skew, perspective))
-                fail(rig.source, "node " + std::to_string(i) + " has a singular matrix that is not a TRS transform");
+                fail_rig(rig.source, "node " + std::to_string(i) + " has a singular matrix that is not a TRS transform");
             node.translation = glm::vec3(translation);
             node.rotation = glm::normalize(glm::quat(rotation));
             node.scale = glm::vec3(scale);
@@ -369,9 +369,9 @@ void read_nodes(const tinygltf::Model& model, Rig& rig) {
         }
         for (int child : src.children) {
             if (child < 0 || static_cast<std::size_t>(child) >= model.nodes.size())
-                fail(rig.source, "node " + std::to_string(i) + " lists child " + std::to_string(child) +
+                fail_rig(rig.source, "node " + std::to_string(i) + " lists child " + std::to_string(child) +
                                      ", which does not exist");
-            if (static_cast<std::size_t>(child) == i) fail(rig.source, "node " + std::to_string(i) + " is its own child");
+            if (static_cast<std::size_t>(child) == i) fail_rig(rig.source, "node " + std::to_string(i) + " is its own child");
             node.children.push_back(child);
         }
     }
@@ -379,7 +379,7 @@ void read_nodes(const tinygltf::Model& model, Rig& rig) {
         for (int child : rig.nodes[i].children) {
             RigNode& c = rig.nodes[static_cast<std::size_t>(child)];
             if (c.parent >= 0)
-                fail(rig.source, "node " + std::to_string(child) + " has two parents (" + std::to_string(c.parent) +
+                fail_rig(rig.source, "node " + std::to_string(child) + " has two parents (" + std::to_string(c.parent) +
                                      " and " + std::to_string(i) + "); glTF node hierarchies must be trees");
             c.parent = static_cast<int>(i);
         }
@@ -388,7 +388,7 @@ void read_nodes(const tinygltf::Model& model, Rig& rig) {
         int at = static_cast<int>(i);
         for (std::size_t steps = 0; at >= 0; ++steps) {
             if (steps > rig.nodes.size())
-                fail(rig.source, "the node hierarchy has a cycle through node " + std::to_string(i));
+                fail_rig(rig.source, "the node hierarchy has a cycle through node " + std::to_string(i));
             at = rig.nodes[static_cast<std::size_t>(at)].parent;
         }
     }
@@ -407,7 +407,7 @@ void read_meshes(const tinygltf::Model& model, Rig& rig) {
             const std::size_t count = src.primitives[p].targets.size();
             if (p == 0) mesh.target_count = count;
             if (count != mesh.target_count)
-                fail(rig.source, "mesh " + std::to_string(m) + " \"" + src.name + "\": primitive " + std::to_string(p) +
+                fail_rig(rig.source, "mesh " + std::to_string(m) + " \"" + src.name + "\": primitive " + std::to_string(p) +
                                      " has " + std::to_string(count) + " morph targets, primitive 0 has " +
                                      std::to_string(mesh.target_count) + " (glTF requires the same number)");
         }
@@ -457,7 +457,7 @@ void read_clips(const tinygltf::Model& model, Rig& rig, std::uint64_t max_bytes,
         try {
             for (const tinygltf::AnimationChannel& ch : src.channels) {
                 if (ch.sampler < 0 || static_cast<std::size_t>(ch.sampler) >= src.samplers.size())
-                    fail(rig.source, "animation \"" + clip.name + "\" has a channel with a missing sampler");
+                    fail_rig(rig.source, "animation \"" + clip.name + "\" has a channel with a missing sampler");
                 if (ch.target_node < 0 || static_cast<std::size_t>(ch.target_node) >= rig.nodes.size())
                     continue;  // targets through extensions (KHR_animation_pointer) are not ours to sample
                 const tinygltf::AnimationSampler& s = src.samplers[static_cast<std::size_t>(ch.sampler)];
@@ -487,7 +487,7 @@ void read_clips(const tinygltf::Model& model, Rig& rig, std::uint64_t max_bytes,
                     out.path == TrackPath::Weights ? reader.floats(s.output, 1) : reader.floats(s.output, out.components);
                 const std::size_t per_key = s.interpolation == "CUBICSPLINE" ? 3 * out.components : out.components;
                 if (values.size() != out.times.size() * per_key)
-                    fail(rig.source, "animation \"" + clip.name + "\": sampler output has " +
+                    fail_rig(rig.source, "animation \"" + clip.name + "\": sampler output has " +
                                          std::to_string(values.size()) + " values for " +
                                          std::to_string(out.times.size()) + " keys");
                 if (s.interpolation == "CUBICSPLINE") {
@@ -521,11 +521,11 @@ void check_accessors(const tinygltf::Model& model, const std::filesystem::path& 
     for (std::size_t v = 0; v < model.bufferViews.size(); ++v) {
         const tinygltf::BufferView& view = model.bufferViews[v];
         if (view.buffer < 0 || static_cast<std::size_t>(view.buffer) >= model.buffers.size())
-            fail(rig, "buffer view " + std::to_string(v) + " refers to buffer " + std::to_string(view.buffer) +
+            fail_rig(rig, "buffer view " + std::to_string(v) + " refers to buffer " + std::to_string(view.buffer) +
                           ", which does not exist");
         const std::size_t size = model.buffers[static_cast<std::size_t>(view.buffer)].data.size();
         if (view.byteOffset > size || view.byteLength > size - view.byteOffset)
-            fail(rig, "buffer view " + std::to_string(v) + " points past the end of buffer " +
+            fail_rig(rig, "buffer view " + std::to_string(v) + " points past the end of buffer " +
                           std::to_string(view.buffer));
     }
     const AccessorReader reader(model, rig, max_bytes, decoded);
@@ -586,14 +586,14 @@ std::filesystem::path relative_uri_path(const std::string& uri, const std::strin
     const std::size_t colon = decoded.find(':');
     const std::size_t slash = decoded.find('/');
     if (colon != std::string::npos && (slash == std::string::npos || colon < slash))
-        fail(rig_path, what + " URI \"" + uri + "\" has a scheme; only relative file paths and data: URIs are read");
+        fail_rig(rig_path, what + " URI \"" + uri + "\" has a scheme; only relative file paths and data: URIs are read");
     const std::filesystem::path relative(decoded);
     if (decoded.empty() || relative.is_absolute() || decoded[0] == '/' || decoded[0] == '\\')
-        fail(rig_path, what + " URI \"" + uri + "\" is an absolute path; promanim only reads files beside the rig");
+        fail_rig(rig_path, what + " URI \"" + uri + "\" is an absolute path; promanim only reads files beside the rig");
     for (const auto& part : relative)
         if (part == "..")
-            fail(rig_path, what + " URI \"" + uri + "\" points outside the rig's folder (\"..\"); refused");
-    if (decoded.find('\0') != std::string::npos) fail(rig_path, what + " URI contains a NUL byte");
+            fail_rig(rig_path, what + " URI \"" + uri + "\" points outside the rig's folder (\"..\"); refused");
+    if (decoded.find('\0') != std::string::npos) fail_rig(rig_path, what + " URI contains a NUL byte");
     return relative;
 }
 
@@ -602,7 +602,7 @@ std::optional<Bytes> decode_data_uri(const std::string& uri, const std::string& 
     if (uri.rfind("data:", 0) != 0) return std::nullopt;
     const std::size_t comma = uri.find(',');
     if (comma == std::string::npos || comma < 12 || uri.compare(comma - 7, 7, ";base64") != 0)
-        fail(rig_path, what + " data URI is not base64 (\"data:...;base64,\" expected)");
+        fail_rig(rig_path, what + " data URI is not base64 (\"data:...;base64,\" expected)");
     Bytes out;
     out.reserve((uri.size() - comma) * 3 / 4);
     std::uint32_t acc = 0;
@@ -616,7 +616,7 @@ std::optional<Bytes> decode_data_uri(const std::string& uri, const std::string& 
         }
         const int v = base64_value(c);
         if (v < 0 || padding > 0)
-            fail(rig_path, what + " data URI has an invalid base64 character at offset " + std::to_string(i));
+            fail_rig(rig_path, what + " data URI has an invalid base64 character at offset " + std::to_string(i));
         acc = (acc << 6) | static_cast<std::uint32_t>(v);
         bits += 6;
         if (bits >= 8) {
@@ -624,7 +624,7 @@ std::optional<Bytes> decode_data_uri(const std::string& uri, const std::string& 
             out.push_back(static_cast<std::uint8_t>(acc >> bits));
         }
     }
-    if (padding > 2) fail(rig_path, what + " data URI has invalid base64 padding");
+    if (padding > 2) fail_rig(rig_path, what + " data URI has invalid base64 padding");
     return out;
 }
 
@@ -702,7 +702,7 @@ RigDocument read_rig(const std::filesystem::path& path, const RigLimits& limits)
     source->path = path;
     const std::filesystem::path folder = path.parent_path();
     const Bytes file = read_file(path, limits.max_file_bytes, path, "rig file");
-    if (file.empty()) fail(path, "file is empty (0 bytes), not a glTF rig");
+    if (file.empty()) fail_rig(path, "file is empty (0 bytes), not a glTF rig");
 
     std::optional<Bytes> bin;
     std::string json_text;
@@ -718,7 +718,7 @@ RigDocument read_rig(const std::filesystem::path& path, const RigLimits& limits)
     // 100000 '[' overflowed the stack (tests/data/fuzz-regressions/rig-deep-nesting.gltf). Real
     // glTF nests a dozen levels; extras get ample room.
     if (const std::size_t depth = json_nesting_depth(json_text); depth > kMaxJsonDepth)
-        fail(path, "the glTF JSON nests " + std::to_string(depth) + " levels deep, more than the " +
+        fail_rig(path, "the glTF JSON nests " + std::to_string(depth) + " levels deep, more than the " +
                        std::to_string(kMaxJsonDepth) + " promanim accepts");
     try {
         source->json = json::parse(json_text);
@@ -726,33 +726,33 @@ RigDocument read_rig(const std::filesystem::path& path, const RigLimits& limits)
         // json::exception, not only parse_error: a number too large for a double ("1e999") is
         // out_of_range (406) and escaped as an internal error (found by fuzzing, see
         // tests/data/fuzz-regressions/rig-number-overflow.gltf).
-        fail(path, std::string(source->was_glb ? "the GLB's JSON chunk" : "the file") +
+        fail_rig(path, std::string(source->was_glb ? "the GLB's JSON chunk" : "the file") +
                        " is not valid glTF JSON (" + e.what() + ")");
     }
     json& doc = source->json;
-    if (!doc.is_object()) fail(path, "the glTF JSON is not an object");
+    if (!doc.is_object()) fail_rig(path, "the glTF JSON is not an object");
     if (!doc.contains("asset") || !doc["asset"].is_object() || !doc["asset"].contains("version") ||
         !doc["asset"]["version"].is_string())
-        fail(path, "missing asset.version: not a glTF 2.0 file");
+        fail_rig(path, "missing asset.version: not a glTF 2.0 file");
     if (doc["asset"]["version"].get<std::string>().rfind("2.", 0) != 0)
-        fail(path, "glTF version " + doc["asset"]["version"].get<std::string>() + " is not supported (2.x only)");
+        fail_rig(path, "glTF version " + doc["asset"]["version"].get<std::string>() + " is not supported (2.x only)");
     if (doc.contains("nodes") && doc["nodes"].is_array() && doc["nodes"].size() > limits.max_nodes)
-        fail(path, "has " + std::to_string(doc["nodes"].size()) + " nodes, over the limit of " +
+        fail_rig(path, "has " + std::to_string(doc["nodes"].size()) + " nodes, over the limit of " +
                        std::to_string(limits.max_nodes) + " (raise it with --max-nodes)");
 
     // Resolve every buffer ourselves.
     std::uint64_t total_bytes = file.size();
     const json buffers = doc.value("buffers", json::array());
-    if (!buffers.is_array()) fail(path, "\"buffers\" is not an array");
+    if (!buffers.is_array()) fail_rig(path, "\"buffers\" is not an array");
     for (std::size_t i = 0; i < buffers.size(); ++i) {
         const json& b = buffers[i];
         const std::string what = "buffer " + std::to_string(i);
         if (!b.is_object() || !b.contains("byteLength") || !b["byteLength"].is_number_unsigned())
-            fail(path, what + " has no valid byteLength");
+            fail_rig(path, what + " has no valid byteLength");
         const auto length = b["byteLength"].get<std::uint64_t>();
         std::optional<Bytes> data;
         if (b.contains("uri")) {
-            if (!b["uri"].is_string()) fail(path, what + " uri is not a string");
+            if (!b["uri"].is_string()) fail_rig(path, what + " uri is not a string");
             const std::string uri = b["uri"].get<std::string>();
             data = decode_data_uri(uri, what, path);
             if (!data)
@@ -767,17 +767,17 @@ RigDocument read_rig(const std::filesystem::path& path, const RigLimits& limits)
             // 3-line file declaring 2^60 bytes made promanim allocate them;
             // tests/data/fuzz-regressions/rig-fallback-length.gltf).
             if (length > limits.max_file_bytes - std::min(limits.max_file_bytes, total_bytes))
-                fail(path, what + " (a meshopt fallback) declares " + std::to_string(length) +
+                fail_rig(path, what + " (a meshopt fallback) declares " + std::to_string(length) +
                                " bytes, over the rig size limit of " + std::to_string(limits.max_file_bytes) +
                                " (raise it with --max-rig-bytes)");
             total_bytes += length;
         } else {
-            fail(path, what + " has no uri and is not the GLB binary chunk: its data is missing");
+            fail_rig(path, what + " has no uri and is not the GLB binary chunk: its data is missing");
         }
         if (data) {
             // The BIN chunk may carry up to 3 bytes of padding beyond byteLength; less is corruption.
             if (data->size() < length)
-                fail(path, what + " declares " + std::to_string(length) + " bytes but only " +
+                fail_rig(path, what + " declares " + std::to_string(length) + " bytes but only " +
                                std::to_string(data->size()) + " are present (truncated or missing data)");
             total_bytes += data->size();
         }
@@ -788,7 +788,7 @@ RigDocument read_rig(const std::filesystem::path& path, const RigLimits& limits)
     const json images = doc.value("images", json::array());
     // An object here made images[i] throw nlohmann's type_error, reported as an internal error
     // (tests/data/fuzz-regressions/rig-images-object.gltf).
-    if (!images.is_array()) fail(path, "\"images\" is not an array");
+    if (!images.is_array()) fail_rig(path, "\"images\" is not an array");
     check_buffer_view_json(doc, buffers.size(), path);
     for (std::size_t i = 0; i < images.size(); ++i) {
         std::optional<Bytes> bytes;
@@ -829,7 +829,7 @@ RigDocument read_rig(const std::filesystem::path& path, const RigLimits& limits)
     if (!loader.LoadASCIIFromString(&model, &err, &warn, patched_text.c_str(),
                                     static_cast<unsigned int>(patched_text.size()), "")) {
         while (!err.empty() && (err.back() == '\n' || err.back() == '\r')) err.pop_back();
-        fail(path, "not a valid glTF: " + err);
+        fail_rig(path, "not a valid glTF: " + err);
     }
 
     Rig rig;

@@ -27,7 +27,7 @@ using json = nlohmann::ordered_json;
 
 static_assert(sizeof(float) == 4, "glTF stores IEEE-754 binary32 floats");
 
-[[noreturn]] void fail(const std::filesystem::path& path, const std::string& problem) {
+[[noreturn]] void fail_output(const std::filesystem::path& path, const std::string& problem) {
     throw Error(ErrorKind::Output, path.string() + ": " + problem);
 }
 
@@ -431,7 +431,7 @@ PendingFile write_temp(const std::filesystem::path& path, const std::uint8_t* da
     if (folder.empty()) folder = ".";
     std::error_code ec;
     if (!std::filesystem::is_directory(folder, ec))
-        fail(path, "output folder " + folder.string() + " does not exist");
+        fail_output(path, "output folder " + folder.string() + " does not exist");
     // Temporary files that dead runs left in this folder go first (once per folder and process).
     remove_stale_temp_files_once(folder);
     std::string pattern = (folder / (temp_file_prefix(path) + "XXXXXX")).string();
@@ -449,19 +449,19 @@ PendingFile write_temp(const std::filesystem::path& path, const std::uint8_t* da
             slot = register_temp_file(name.data());
         }
     }
-    if (fd < 0) fail(path, std::string("cannot create a file in ") + folder.string() + ": " + std::strerror(errno));
+    if (fd < 0) fail_output(path, std::string("cannot create a file in ") + folder.string() + ": " + std::strerror(errno));
     const std::filesystem::path temp(name.data());
     if (slot < 0) {
         ::close(fd);
         std::filesystem::remove(temp, ec);
-        fail(path, "too many temporary files at once, or the path is longer than PATH_MAX");
+        fail_output(path, "too many temporary files at once, or the path is longer than PATH_MAX");
     }
     auto abandon = [&](const std::string& problem) {
         const int saved = errno;
         ::close(fd);
         std::filesystem::remove(temp, ec);
         unregister_temp_file(slot);
-        fail(path, problem + ": " + std::strerror(saved) + (saved == ENOSPC ? " (disk full)" : ""));
+        fail_output(path, problem + ": " + std::strerror(saved) + (saved == ENOSPC ? " (disk full)" : ""));
     };
     std::size_t done = 0;
     const std::size_t half = size / 2;
@@ -501,7 +501,7 @@ public:
         while (!files_.empty()) {
             const PendingFile& f = files_.front();
             if (std::rename(f.temp_path.c_str(), f.final_path.c_str()) != 0)
-                fail(f.final_path, std::string("cannot rename the finished file into place: ") + std::strerror(errno));
+                fail_output(f.final_path, std::string("cannot rename the finished file into place: ") + std::strerror(errno));
             unregister_temp_file(f.slot);
             release(files_.front());
             files_.erase(files_.begin());
@@ -533,7 +533,7 @@ WriteStats write_animated_gltf(const RigDocument& rig, const Tracks& tracks, con
     const RigDocument::Source& src = rig.source();
     const std::string ext = lower_extension(output);
     const bool glb = ext == ".glb" || ext == ".vrm";
-    if (!glb && ext != ".gltf") fail(output, "unknown output format \"" + ext + "\"; use .glb, .gltf or .vrm");
+    if (!glb && ext != ".gltf") fail_output(output, "unknown output format \"" + ext + "\"; use .glb, .gltf or .vrm");
 
     json doc = src.json;
     std::vector<std::optional<Bytes>> buffers = src.buffers;

@@ -17,6 +17,7 @@ namespace promanim {
 
 using motion::Frame;
 using motion::Pose;
+using motion::turn_deg;
 
 glm::quat BaseLayer::pose_of(int node) const {
     auto it = std::lower_bound(joints.begin(), joints.end(), node, [](const BaseJoint& j, int n) { return j.node < n; });
@@ -36,10 +37,6 @@ bool is_humanoid(const Rig& rig, const RigMap& map) {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-
-glm::quat turn_deg(double degrees, const glm::vec3& axis) {
-    return glm::angleAxis(static_cast<float>(glm::radians(degrees)), axis);
-}
 
 bool is_thumb(const std::string& name) {
     std::string n = name;
@@ -88,7 +85,7 @@ void hang_arm(Pose& pose, const RigMap& map, const Frame& fr, const BaseParams& 
         const glm::vec3 along = pose.world_position(tip) - pose.world_position(j);
         const glm::vec3 axis = glm::cross(along, -outward);
         if (glm::length(axis) < 1e-6f * std::max(1.0f, glm::length(along))) continue;
-        pose.turn(j, turn_deg(p.finger_curl_deg * (is_thumb(n.name) ? 0.5 : 1.0), glm::normalize(axis)));
+        pose.turn(j, turn_deg(p.finger_curl_deg * (is_thumb(n.name) ? 0.5 : 1.0), axis));
     }
 }
 

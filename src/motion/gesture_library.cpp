@@ -19,16 +19,13 @@ namespace promanim {
 
 using motion::Frame;
 using motion::Pose;
+using motion::turn_deg;
 
 namespace {
 
 double smooth(double x) {
     x = std::clamp(x, 0.0, 1.0);
     return x * x * (3.0 - 2.0 * x);
-}
-
-glm::quat turn_deg(double degrees, const glm::vec3& axis) {
-    return glm::angleAxis(static_cast<float>(glm::radians(degrees)), glm::normalize(axis));
 }
 
 // The base pose as a Pose: the rest pose with every base joint's static delta applied.

@@ -127,6 +127,10 @@ bool arm_clear_of_torso(const Pose& pose, const RigMap& map, char side, const To
     return true;
 }
 
+glm::quat turn_deg(double degrees, const glm::vec3& axis) {
+    return glm::angleAxis(static_cast<float>(glm::radians(degrees)), glm::normalize(axis));
+}
+
 glm::vec3 direction_or(const glm::vec3& v, const glm::vec3& fallback) {
     const float len = glm::length(v);
     return len > 1e-6f ? v / len : fallback;

@@ -64,5 +64,7 @@ int segment_end(const Rig& rig, int joint, int child_role_node);
 glm::quat rotation_between(glm::vec3 a, glm::vec3 b);
 // A unit vector along v, or `fallback` when v is (nearly) zero.
 glm::vec3 direction_or(const glm::vec3& v, const glm::vec3& fallback);
+// A rotation of `degrees` about `axis` (any non-zero length): profiles give amplitudes in degrees.
+glm::quat turn_deg(double degrees, const glm::vec3& axis);
 
 }  // namespace promanim::motion

@@ -3,10 +3,12 @@
 # humanoids in ../shared/rigs, each with its init-profile defaults and examples/speech.wav. The figures
 # come from world joint positions of the output (build/tests/promanim-motion-figures, the same code the
 # [rigmap] motion test asserts on).
-#   scripts/motion_figures.sh [BUILD_DIR]      default build/
+#   scripts/motion_figures.sh [BUILD_DIR] [--apexes]   default build/; --apexes lists every head gesture
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build="${1:-build}"
+extra=()
+[[ "${2:-}" == "--apexes" ]] && extra=(--apexes)
 promanim="$build/src/promanim"
 figures="$build/tests/promanim-motion-figures"
 for tool in "$promanim" "$figures"; do
@@ -23,5 +25,5 @@ for rig in "${rigs[@]}"; do
   "$promanim" init-profile --rig "$rig" -o "$dir/$name.json" 2>/dev/null
   "$promanim" examples/speech.wav --rig "$rig" --profile "$dir/$name.json" -o "$dir/$name.glb" \
     --tags-out "$dir/$name.tags.json" --schedule-out "$dir/$name.schedule.json" --quiet
-  "$figures" "$dir/$name.glb" "$dir/$name.tags.json" "$dir/$name.schedule.json" "$name"
+  "$figures" "$dir/$name.glb" "$dir/$name.tags.json" "$dir/$name.schedule.json" "$name" "${extra[@]}"
 done

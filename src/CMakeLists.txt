@@ -79,6 +79,7 @@ add_library(promanim_core STATIC
   motion/pose.cpp
   motion/base_layer.cpp
   motion/gesture_library.cpp
+  motion/clip_swings.cpp
   bake/tracks.cpp
   bake/bake.cpp
   bake/reduce_keys.cpp

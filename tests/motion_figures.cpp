@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <iomanip>
 #include <sstream>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -103,6 +104,7 @@ double rotation_deg(const glm::quat& q) {
 struct Span {
     double start, end;
     bool library = false;  // a clip of the built-in gesture library ("promanim:...")
+    std::string clip;
 };
 
 bool inside(const std::vector<Span>& spans, double t) {
@@ -136,8 +138,9 @@ MotionFigures measure_motion(const std::filesystem::path& output, const std::fil
     const auto& vowels = tags.at("vowels");
     for (const auto& c : schedule.at("clips")) {
         const std::string set = c.at("set");
-        const Span s{c.at("start_s").get<double>(), c.at("end_s").get<double>(),
-                     c.at("clip").get<std::string>().rfind("promanim:", 0) == 0};
+        const std::string clip_name = c.at("clip").get<std::string>();
+        const Span s{c.at("start_s").get<double>(), c.at("end_s").get<double>(), clip_name.rfind("promanim:", 0) == 0,
+                     clip_name};
         if (set == "arms") {
             arm_spans.push_back(s);
             ++f.arm_beats;
@@ -225,17 +228,23 @@ MotionFigures measure_motion(const std::filesystem::path& output, const std::fil
                 return glm::inverse(p.rotation(chest)) * p.rotation(head);
             };
             const glm::quat from = relative(first);
+            std::vector<double> turn;
+            for (int i = first; i <= last; ++i) turn.push_back(rotation_deg(glm::inverse(from) * relative(i)));
             double best = -1.0;
             int apex = first;
-            for (int i = first; i <= last; ++i) {
-                const double d = rotation_deg(glm::inverse(from) * relative(i));
-                if (d > best) best = d, apex = i;
-            }
+            for (int i = first; i <= last; ++i)
+                if (turn[static_cast<std::size_t>(i - first)] > best) best = turn[static_cast<std::size_t>(i - first)], apex = i;
+            double next_swing = 0.0;
+            for (std::size_t k = 1; k + 1 < turn.size(); ++k)
+                if (turn[k] >= turn[k - 1] && turn[k] >= turn[k + 1] && std::abs(static_cast<double>(first + static_cast<int>(k) - apex)) > 0.2 * fps)
+                    next_swing = std::max(next_swing, turn[k]);
             ++f.head_apexes;
             f.max_head_apex_deg = std::max(f.max_head_apex_deg, best);
-            double nearest = 1e300;
-            for (double peak : level3_peaks) nearest = std::min(nearest, std::abs(apex / fps - peak));
+            double nearest = 1e300, nearest_peak = 0.0;
+            for (double peak : level3_peaks)
+                if (std::abs(apex / fps - peak) < nearest) nearest = std::abs(apex / fps - peak), nearest_peak = peak;
             const bool on_peak = best >= 5.0 && nearest <= 0.060;
+            f.apexes.push_back({s.clip, s.start, s.end, apex / fps, best, next_swing, nearest_peak, on_peak});
             f.head_apexes_on_peak += on_peak;
             f.library_head_apexes += s.library;
             f.library_head_apexes_on_peak += s.library && on_peak;
@@ -262,6 +271,18 @@ std::string format_figures(const std::string& rig_name, const MotionFigures& f) 
       << "  arm beats " << f.arm_beats << " (" << f.arm_beats_per_min << " /min), posture shifts " << f.posture_shifts
       << " (" << f.posture_shifts_per_min << " /min)\n"
       << "  frames with an arm inside the torso capsule: " << f.torso_penetration_frames << "\n";
+    return o.str();
+}
+
+std::string format_head_apexes(const MotionFigures& f) {
+    std::ostringstream o;
+    o.setf(std::ios::fixed);
+    o.precision(3);
+    for (const HeadApex& a : f.apexes)
+        o << "  head " << a.clip << " " << a.start_s << "-" << a.end_s << " s: apex " << a.apex_s << " s, "
+          << std::setprecision(1) << a.apex_deg << " deg (next swing " << a.next_swing_deg << ")"
+          << std::setprecision(3) << ", nearest level-3 peak "
+          << a.nearest_peak_s << " s" << (a.on_peak ? "" : "  (miss)") << "\n";
     return o.str();
 }
 

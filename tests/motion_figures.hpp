@@ -6,8 +6,20 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace promanim::test {
+
+// One head gesture as measured from the head's motion (the figures' apex criterion, per gesture).
+struct HeadApex {
+    std::string clip;
+    double start_s = 0.0, end_s = 0.0;
+    double apex_s = 0.0;           // the frame of the largest turn from where the head was at the start
+    double apex_deg = 0.0;
+    double next_swing_deg = 0.0;   // the largest other swing: a local maximum more than 0.2 s from the apex
+    double nearest_peak_s = 0.0;   // the level-3 vowel peak nearest the apex
+    bool on_peak = false;          // within 60 ms of it, with >= 5 deg
+};
 
 struct MotionFigures {
     bool humanoid = false;
@@ -24,6 +36,7 @@ struct MotionFigures {
     int library_head_apexes = 0;          // the same for the built-in library's head gestures only
     int library_head_apexes_on_peak = 0;
     double max_head_apex_deg = 0.0;
+    std::vector<HeadApex> apexes;         // every head gesture measured, in schedule order
     int arm_beats = 0;
     int posture_shifts = 0;               // body and legs
     double arm_beats_per_min = 0.0;
@@ -37,5 +50,7 @@ MotionFigures measure_motion(const std::filesystem::path& output, const std::fil
                              const std::filesystem::path& schedule, const std::string& animation = "promanim");
 
 std::string format_figures(const std::string& rig_name, const MotionFigures& f);
+// One line per head gesture: clip, span, apex, degrees, nearest level-3 peak (for finding misses).
+std::string format_head_apexes(const MotionFigures& f);
 
 }  // namespace promanim::test

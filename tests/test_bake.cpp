@@ -427,3 +427,84 @@ TEST_CASE("breathing follows the schedule's breaths: full at the peak, exhaled o
     const auto steady = rotation_curve(bake(s, rig, params, base), rig, chest);
     CHECK(degrees_apart(steady[30], steady[0]) > 0.05f);
 }
+
+namespace {
+
+// A head clip that nods twice, both swings `first_deg` and `second_deg` down about the head's local X
+// (crests at 0.3 s and 0.7 s, back near the rest at 0.5 s and at the end), as RobotExpressive's Yes does.
+RigClip double_nod(int head, const glm::quat& rest, float first_deg, float second_deg) {
+    RigClip clip;
+    clip.name = "double_nod";
+    clip.duration_s = 1.0;
+    ClipChannel ch;
+    ch.node = head;
+    ch.path = TrackPath::Rotation;
+    ch.components = 4;
+    const std::pair<float, float> keys[] = {{0.0f, 0.0f}, {0.3f, first_deg}, {0.5f, 1.0f}, {0.7f, second_deg}, {1.0f, 0.0f}};
+    for (auto [t, deg] : keys) {
+        const glm::quat q = rest * glm::angleAxis(glm::radians(deg), glm::vec3(1.0f, 0.0f, 0.0f));
+        ch.times.push_back(t);
+        ch.values.insert(ch.values.end(), {q.x, q.y, q.z, q.w});
+    }
+    clip.channels.push_back(ch);
+    return clip;
+}
+
+}  // namespace
+
+TEST_CASE("a rig clip's stroke is its accent: the other swings turn at most other_swings of it", "[bake]") {
+    const RigDocument doc = read_rig(test::bundled_rig(), RigLimits{});
+    Rig rig = doc.rig();
+    const Profile profile = load_profile(test::bundled_profile());
+    const int head = rig.find_node("Head");
+    REQUIRE(head >= 0);
+    const glm::quat rest = rig.nodes[static_cast<std::size_t>(head)].rotation;
+    REQUIRE(profile.gestures.head.other_swings == Approx(0.6));  // the documented default
+    BakeParams params = bake_params(profile);
+    params.fps = 100.0;  // frames on the keys' hundredths
+    params.masks[index_of(CharacterSet::head)].nodes = {"Head"};
+    auto turn_at = [&](const Rig& r, double stroke_clip_s, double share) {
+        BakeParams p = params;
+        p.masks[index_of(CharacterSet::head)].other_swings = share;
+        Schedule s;
+        s.duration_s = 3.0;
+        ClipEvent e;
+        e.set = CharacterSet::head;
+        e.clip = "double_nod";
+        e.start_s = 1.0;
+        e.stroke_s = 1.0 + stroke_clip_s;
+        e.end_s = 2.0;
+        e.blend_in_s = e.blend_out_s = 0.1;
+        s.clips.push_back(e);
+        const auto curve = rotation_curve(bake(s, r, p), r, head);
+        std::vector<float> out;
+        for (const glm::quat& q : curve) out.push_back(degrees_apart(q, rest));
+        return out;
+    };
+    // Two equal swings: as authored, both crests turn 20 deg, so the apex is either; with the default
+    // the stroke's swing keeps its 20 deg and the other crest is at 0.6 of it.
+    rig.clips.push_back(double_nod(head, rest, 20.0f, 20.0f));
+    const auto authored = turn_at(rig, 0.3, 1.0);
+    CHECK(authored[130] == Approx(20.0f).margin(0.01));
+    CHECK(authored[170] == Approx(20.0f).margin(0.01));
+    const auto first = turn_at(rig, 0.3, 0.6);
+    CHECK(first[130] == Approx(20.0f).margin(0.01));
+    CHECK(first[170] == Approx(12.0f).margin(0.05));
+    CHECK(std::max_element(first.begin(), first.end()) - first.begin() == 130);
+    // A stroke on the second swing (an edited schedule, or a profile's strokes) keeps that one.
+    const auto second = turn_at(rig, 0.7, 0.6);
+    CHECK(second[170] == Approx(20.0f).margin(0.01));
+    CHECK(second[130] == Approx(12.0f).margin(0.05));
+    // The scale changes smoothly: no frame-to-frame step larger than the authored clip's own.
+    float authored_step = 0.0f, shaped_step = 0.0f;
+    for (std::size_t f = 1; f < first.size(); ++f) {
+        authored_step = std::max(authored_step, std::abs(authored[f] - authored[f - 1]));
+        shaped_step = std::max(shaped_step, std::abs(first[f] - first[f - 1]));
+    }
+    CHECK(shaped_step <= authored_step + 1e-3f);
+    // A clip whose stroke already dominates (a second nod at half the first) plays as authored.
+    rig.clips.back() = double_nod(head, rest, 20.0f, 10.0f);
+    const auto dominant = turn_at(rig, 0.3, 0.6);
+    const auto dominant_authored = turn_at(rig, 0.3, 1.0);
+    for (std::size_t f = 0; f < dominant.size(); ++f) CHECK(dominant[f] == Approx(dominant_authored[f]).margin(1e-4));
+}

@@ -602,6 +602,7 @@ TEST_CASE("every humanoid stands relaxed and gestures on the speech with init-pr
     PROMANIM_REQUIRE_TOOL("gltf-validator");
     const auto shared = test::shared_dir();
     const std::vector<fs::path> rigs{test::bundled_rig(), *shared / "rigs" / "RobotExpressive.glb",
+                                     *shared / "rigs" / "RobotExpressive_meshopt.glb",
                                      *shared / "rigs" / "Godette_vrm_v4.vrm",
                                      *shared / "rigs" / "VALID_Asian_M_1_Casual.glb"};
     test::TempDir dir("motion");
@@ -626,11 +627,12 @@ TEST_CASE("every humanoid stands relaxed and gestures on the speech with init-pr
         CHECK(f.longest_bind_hold_s <= 1.0);
         CHECK(f.head_gestures_on_level3 >= 0.30 * f.level3_vowels);
         REQUIRE(f.head_apexes > 0);
-        // The library's head gestures put their apex on the peak; a rig's own multi-swing clips
-        // (RobotExpressive's Yes and No nod and shake several times) have several apexes, of which one
-        // is on the peak: they are held to the criterion only where they are all the head plays.
+        // Every head gesture's apex, measured from the head's motion, on a level-3 peak: the library's,
+        // and a rig's own clips that nod or shake several times (RobotExpressive's Yes and No), whose
+        // other swings the baker keeps below the stroke (gestures.head.other_swings).
+        INFO(test::format_head_apexes(f));
         if (f.library_head_apexes > 0) CHECK(f.library_head_apexes_on_peak >= 0.80 * f.library_head_apexes);
-        if (f.library_head_apexes == f.head_apexes) CHECK(f.head_apexes_on_peak >= 0.80 * f.head_apexes);
+        CHECK(f.head_apexes_on_peak >= 0.80 * f.head_apexes);
         CHECK(f.arm_beats_per_min >= 4.0);
         CHECK(f.posture_shifts_per_min >= 1.0);
         CHECK(f.torso_penetration_frames == 0);

@@ -29,6 +29,7 @@ struct BakeParams {
     struct SetMask {
         std::vector<std::string> nodes;  // gestures.<set>.nodes; empty = every node the set's clips key
         std::vector<std::string> clips;  // gestures.<set>.clips
+        double other_swings = 1.0;       // gestures.<set>.other_swings: a rig clip's other swings, at most this share of its stroke
     };
     std::array<SetMask, kCharacterSetCount> masks;  // at index_of(set)
     struct Gaze {

@@ -70,7 +70,9 @@ struct ClipSetParams {
     double amplitude = 1.0;           // 1 = as authored; [0, 2]
     double max_speedup = 1.5;         // a clip may play this much faster to fit before the next; [1, 4]
     std::vector<std::pair<std::string, double>> strokes;  // clip -> stroke time in s (else extras.stroke_s,
-                                                          // else the frame of peak angular speed)
+                                                          // else the clip's apex, docs/scheduler.md)
+    double other_swings = 1.0;        // a rig clip's other swings are scaled to turn at most this share of its
+                                      // stroke (1 = as authored; the head's default 0.6); [0, 1]
 };
 
 inline ClipSetParams clip_set(int min_level, double frequency, double min_gap_s, double blend_s) {
@@ -79,6 +81,14 @@ inline ClipSetParams clip_set(int min_level, double frequency, double min_gap_s,
     p.frequency = frequency;
     p.min_gap_s = min_gap_s;
     p.blend_s = blend_s;
+    return p;
+}
+
+// The head's defaults: level 3 only, every such vowel, and the stroke as the accent of a rig's clip
+// that nods or shakes several times: no other swing above 0.6 of it (docs/scheduler.md).
+inline ClipSetParams head_set() {
+    ClipSetParams p = clip_set(3, 1.0, 0.3, 0.25);
+    p.other_swings = 0.6;
     return p;
 }
 
@@ -115,7 +125,7 @@ struct LibraryParams {
 struct GestureParams {
     // Head on level-3 vowels (the paper's default); body and legs by the frequency slider over all
     // vowels with long blends; arms on level 2 and 3.
-    ClipSetParams head = clip_set(3, 1.0, 0.3, 0.25);
+    ClipSetParams head = head_set();
     ClipSetParams body = clip_set(0, 0.05, 2.0, 0.6);
     ClipSetParams arms = clip_set(2, 0.6, 0.4, 0.25);
     ClipSetParams legs = clip_set(0, 0.03, 3.0, 0.6);

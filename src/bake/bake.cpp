@@ -13,6 +13,8 @@
 
 #include <glm/gtc/quaternion.hpp>
 
+#include "motion/clip_swings.hpp"
+
 namespace promanim {
 
 namespace {
@@ -295,10 +297,29 @@ bool holds_rest(const ClipChannel& ch, const RigNode& node, double max_deg) {
     return true;
 }
 
+// The stroke as the accent of a rig's clip (gestures.<set>.other_swings below 1). A clip that nods or
+// shakes several times has no one apex a viewer can see on the vowel: RobotExpressive's Yes and No
+// swing three or four times, the first and third swings equal to the degree, so the head was as often
+// furthest on the swing 0.42 s after the vowel as on the one the scheduler put on its peak. As a
+// speaker's repeated nods after the accented one are smaller (the library's own shake decays to half,
+// then a fifth), the stroke's swing plays as authored and the others are scaled so that none turns
+// further than `other_swings` of it, measured from the base the clip blends in from (a clip whose
+// stroke already dominates that much plays as authored). The scale changes over the rising half of
+// each neighbouring swing, from the trough where the head passes closest to the base, so it reads as
+// a smaller repetition, not as a jump. Library clips are built with one dominant stroke and play as
+// generated.
+struct SwingShape {
+    motion::StrokeSwing swing;
+    double share = 1.0;
+    bool active = false;
+    double weight_at(double tau) const { return active ? swing.weight_at(tau, share) : 1.0; }
+};
+
 void bake_clip_set(ChannelSet& channels, const Rig& rig, const std::vector<const ClipEvent*>& events,
-                   const std::vector<int>& mask, const BaseLayer& base, double fps) {
+                   const std::vector<int>& mask, double other_swings, const BaseLayer& base, double fps) {
     if (events.empty() || mask.empty()) return;
     const std::set<int> in_mask(mask.begin(), mask.end());
+    std::map<int, std::vector<double>> turn_of_clip;  // the turn curve of each rig clip the events play
     // Per node in the mask: the running delta, cross-faded from event to event.
     std::map<int, std::vector<glm::quat>> rot;
     std::map<int, std::vector<glm::vec3>> trans;
@@ -309,7 +330,17 @@ void bake_clip_set(ChannelSet& channels, const Rig& rig, const std::vector<const
         return it->second;
     };
     for (const ClipEvent* e : events) {
-        const RigClip& clip = rig.clips[static_cast<std::size_t>(rig.find_clip(e->clip))];
+        const int clip_index = rig.find_clip(e->clip);
+        const RigClip& clip = rig.clips[static_cast<std::size_t>(clip_index)];
+        SwingShape shape;
+        if (!clip.layered && other_swings < 1.0 && clip.duration_s > 0.0) {
+            auto it = turn_of_clip.find(clip_index);
+            if (it == turn_of_clip.end()) it = turn_of_clip.emplace(clip_index, motion::clip_turn_curve(clip, rig, in_mask)).first;
+            // The stroke in clip time, from the event (so an edited schedule's stroke is the one kept).
+            shape.swing = motion::stroke_swing(it->second, clip.duration_s, (e->stroke_s - e->start_s) * e->speed);
+            shape.share = other_swings;
+            shape.active = true;
+        }
         const auto first = static_cast<std::int32_t>(std::ceil(e->start_s * fps - 1e-9));
         const auto last = std::min<std::int32_t>(static_cast<std::int32_t>(std::floor(e->end_s * fps + 1e-9)),
                                                  channels.frames() - 1);
@@ -336,15 +367,17 @@ void bake_clip_set(ChannelSet& channels, const Rig& rig, const std::vector<const
                 const double fade = std::min(e->blend_in_s > 0 ? smoothstep((t - e->start_s) / e->blend_in_s) : 1.0,
                                              e->blend_out_s > 0 ? smoothstep((e->end_s - t) / e->blend_out_s) : 1.0);
                 float v[4];
-                ClipSampler::sample(ch, (t - e->start_s) * e->speed, v);
+                const double tau = (t - e->start_s) * e->speed;
+                ClipSampler::sample(ch, tau, v);
+                const double weight = e->weight * shape.weight_at(tau);
                 if (ch.path == TrackPath::Rotation) {
                     auto& r = dense(rot, ch.node, glm::quat(1, 0, 0, 0));
                     const glm::quat delta =
-                        base_inverse * scale_rotation(rest_inverse * glm::quat(v[3], v[0], v[1], v[2]), e->weight);
+                        base_inverse * scale_rotation(rest_inverse * glm::quat(v[3], v[0], v[1], v[2]), weight);
                     r[static_cast<std::size_t>(f)] = glm::slerp(r[static_cast<std::size_t>(f)], delta, static_cast<float>(fade));
                 } else {
                     auto& tr = dense(trans, ch.node, glm::vec3(0.0f));
-                    const glm::vec3 offset = (glm::vec3(v[0], v[1], v[2]) - node.translation) * static_cast<float>(e->weight);
+                    const glm::vec3 offset = (glm::vec3(v[0], v[1], v[2]) - node.translation) * static_cast<float>(weight);
                     tr[static_cast<std::size_t>(f)] += (offset - tr[static_cast<std::size_t>(f)]) * static_cast<float>(fade);
                 }
             }
@@ -460,7 +493,7 @@ BakeParams bake_params(const Profile& profile) {
     out.controllers = profile.controllers;
     for (const CharacterSetInfo& set : character_sets()) {
         const ClipSetParams& p = profile.gestures[set.set];
-        out.masks[index_of(set.set)] = {p.nodes, p.clips};
+        out.masks[index_of(set.set)] = {p.nodes, p.clips, p.other_swings};
     }
     out.gaze.forward = profile.gaze.forward;
     out.gaze.eyes = profile.gaze.eyes;
@@ -484,7 +517,8 @@ Tracks bake(const Schedule& schedule, const Rig& rig, const BakeParams& params, 
         std::vector<const ClipEvent*> events;
         for (const ClipEvent& e : schedule.clips)
             if (e.set == set && rig.find_clip(e.clip) >= 0) events.push_back(&e);
-        bake_clip_set(channels, rig, events, mask_of(params.masks[index_of(set)], rig), base, fps);
+        const BakeParams::SetMask& set_params = params.masks[index_of(set)];
+        bake_clip_set(channels, rig, events, mask_of(set_params, rig), set_params.other_swings, base, fps);
     }
 
     bake_gaze(channels, rig, params, schedule.gaze, fps);

@@ -543,7 +543,7 @@ std::vector<KeySpec> make_schema() {
             "a clip may play up to this much faster to fit before the next event");
         s.push_back({base + "strokes", Type::Strokes, "s", 0, 600, {},
                      "per clip, the time of its stroke (apex); clips not listed use their extras.stroke_s or the "
-                     "frame of peak angular speed",
+                     "clip's apex (where the set's joints are turned furthest from the rest pose)",
                      [field](const Profile& p) {
                          json out = json::object();
                          for (const auto& [clip, t] : field(const_cast<Profile&>(p)).strokes) out[clip] = t;
@@ -555,6 +555,10 @@ std::vector<KeySpec> make_schema() {
                          strokes.clear();
                          for (const std::string& clip : obj.keys()) strokes.emplace_back(clip, obj.get(clip).number(0, 600));
                      }});
+        num(base + "other_swings", [field](Profile& p) -> double& { return field(p).other_swings; }, "", 0, 1,
+            "a rig clip that swings several times (a double nod, a shake) plays the stroke's swing as authored and "
+            "scales its other swings so that none turns further than this share of the stroke, so the stroke on the "
+            "vowel reads as the accent (1 = as authored; default 0.6 for the head, 1 for the other sets)");
     }
     s.push_back({"gestures.procedural_head.node", Type::String, "", 0, 0, {},
                  "joint that nods, tilts and turns procedurally when gestures.head.clips is empty (\"\" = off)",

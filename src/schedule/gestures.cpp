@@ -11,12 +11,10 @@
 #include <cctype>
 #include <cmath>
 #include <limits>
-#include <map>
 #include <set>
 
-#include <glm/gtc/quaternion.hpp>
-
 #include "common/random.hpp"
+#include "motion/clip_swings.hpp"
 #include "promanim/schedule.hpp"
 
 namespace promanim {
@@ -55,81 +53,18 @@ Side side_of_clip(const RigClip& clip, const Rig& rig) {
 
 // The stroke: the profile's value, else the clip's extras.stroke_s, else its apex: the time at which
 // the joints at the ends of the set's chains (the head, the hands) are, summed, turned furthest from
-// the rest pose relative to the chain's root (where a nod is lowest, a wave highest). A chain's
-// turn composes its joints (neck then head), so a shake split between the neck and the head peaks
-// where the head itself turns most, which is what a viewer sees and what the measurement of the output
-// finds; summing each joint's own angle could pick another swing. The apex rather than the moment of
-// fastest motion, so what lands on the vowel peak is the extreme of the movement.
+// the rest pose relative to the chain's root (where a nod is lowest, a wave highest;
+// motion::clip_turn_curve). The apex rather than the moment of fastest motion, so what lands on the
+// vowel peak is the extreme of the movement, and what the measurement of the output finds.
 double stroke_of(const RigClip& clip, const ClipSetParams& set, const Rig& rig) {
+    for (const auto& [name, t] : set.strokes)
+        if (name == clip.name) return std::min(t, clip.duration_s);
+    if (clip.stroke_s) return std::clamp(*clip.stroke_s, 0.0, clip.duration_s);
     // Only the joints the set may move count (a head clip's apex is the head's, not the arms').
     std::set<int> mask;
     for (const std::string& n : set.nodes)
         if (const int i = rig.find_node(n); i >= 0) mask.insert(i);
-    for (const auto& [name, t] : set.strokes)
-        if (name == clip.name) return std::min(t, clip.duration_s);
-    if (clip.stroke_s) return std::clamp(*clip.stroke_s, 0.0, clip.duration_s);
-    constexpr int kSamples = 120;
-    double best_t = clip.duration_s / 2, best_angle = -1.0;
-    auto sample = [](const ClipChannel& ch, double t) {
-        auto it = std::upper_bound(ch.times.begin(), ch.times.end(), static_cast<float>(t));
-        const std::size_t k = it == ch.times.begin() ? 0 : static_cast<std::size_t>(it - ch.times.begin() - 1);
-        const float* v = &ch.values[k * 4];
-        return glm::quat(v[3], v[0], v[1], v[2]);
-    };
-    std::map<int, const ClipChannel*> turning;  // node -> its rotation channel, within the mask
-    for (const ClipChannel& ch : clip.channels)
-        if (ch.path == TrackPath::Rotation && !ch.times.empty() && ch.values.size() >= 4 &&
-            (mask.empty() || mask.count(ch.node)))
-            turning.emplace(ch.node, &ch);
-    // Chains: from each turning joint with no turning descendant up to its highest turning ancestor;
-    // joints in between that the clip does not key hold their rest rotation.
-    std::set<int> above;
-    for (const auto& [node, ch] : turning)
-        for (int p = rig.nodes[static_cast<std::size_t>(node)].parent; p >= 0; p = rig.nodes[static_cast<std::size_t>(p)].parent)
-            if (turning.count(p)) above.insert(p);
-    std::vector<std::vector<int>> chains;  // each from the end joint up
-    for (const auto& [node, ch] : turning) {
-        if (above.count(node)) continue;
-        std::vector<int> chain{node}, pending;
-        for (int p = rig.nodes[static_cast<std::size_t>(node)].parent; p >= 0; p = rig.nodes[static_cast<std::size_t>(p)].parent) {
-            pending.push_back(p);
-            if (turning.count(p)) {
-                chain.insert(chain.end(), pending.begin(), pending.end());
-                pending.clear();
-            }
-        }
-        chains.push_back(std::move(chain));
-    }
-    auto chain_turn = [&](const std::vector<int>& chain, double t) {
-        glm::quat q(1.0f, 0.0f, 0.0f, 0.0f);
-        for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
-            const auto found = turning.find(*it);
-            q = q * (found != turning.end() ? sample(*found->second, t) : rig.nodes[static_cast<std::size_t>(*it)].rotation);
-        }
-        return q;
-    };
-    // From the rest pose, not the clip's first key: a rig's clip fades in from the base, where the head
-    // is as bound, so a shake whose first key is already turned one way peaks, for the viewer, at the
-    // swing furthest from the rest.
-    std::vector<glm::quat> start;
-    for (const auto& chain : chains) {
-        glm::quat q(1.0f, 0.0f, 0.0f, 0.0f);
-        for (auto it = chain.rbegin(); it != chain.rend(); ++it) q = q * rig.nodes[static_cast<std::size_t>(*it)].rotation;
-        start.push_back(q);
-    }
-    for (int i = 0; i <= kSamples; ++i) {
-        const double t = clip.duration_s * i / kSamples;
-        double angle = 0.0;
-        for (std::size_t c = 0; c < chains.size(); ++c) {
-            const glm::quat d = glm::inverse(start[c]) * chain_turn(chains[c], t);
-            angle += 2.0 * std::acos(std::min(1.0f, std::abs(d.w)));
-        }
-        if (angle > best_angle + 1e-9) {
-            best_angle = angle;
-            best_t = t;
-        }
-    }
-    return best_t;
+    return motion::apex_time(motion::clip_turn_curve(clip, rig, mask), clip.duration_s);
 }
 
 struct Placer {

@@ -415,20 +415,27 @@ void bake_gaze(ChannelSet& channels, const Rig& rig, const BakeParams& params, c
     const std::vector<double>& pitch = curves.pitch_deg;
     const std::vector<double>& follow = curves.head_follow;
     const BakeParams::Gaze& p = params.gaze;
-    auto local_delta = [&](int node, double y, double pi) {
-        // A world-frame turn expressed in the node's local frame (rest pose).
-        const glm::quat world_rest = glm::quat_cast(rig.rest_world_matrix(node));
-        return glm::inverse(world_rest) * gaze_rotation(y, pi, p.forward) * world_rest;
+    // Each driven node's rest rotation in the world, once (walking the parent chain per frame was half
+    // of the gaze bake's cost).
+    struct Driven {
+        int node;
+        glm::quat world_rest;
     };
-    const int head = p.head_node.empty() ? -1 : rig.find_node(p.head_node);
+    auto driven_node = [&rig](int node) { return Driven{node, glm::quat_cast(rig.rest_world_matrix(node))}; };
+    auto local_delta = [&](const Driven& d, double y, double pi) {
+        // A world-frame turn expressed in the node's local frame (rest pose).
+        return glm::inverse(d.world_rest) * gaze_rotation(y, pi, p.forward) * d.world_rest;
+    };
+    const int head_node = p.head_node.empty() ? -1 : rig.find_node(p.head_node);
+    const Driven head = head_node >= 0 ? driven_node(head_node) : Driven{-1, glm::quat(1.0f, 0.0f, 0.0f, 0.0f)};
+    std::vector<Driven> eyes;
+    for (const std::string& eye : p.eyes) eyes.push_back(driven_node(rig.find_node(eye)));
     for (std::int32_t f = 0; f < frames; ++f) {
         const auto i = static_cast<std::size_t>(f);
-        const double h = head >= 0 ? follow[i] : 0.0;
-        if (head >= 0 && h > 0.0) channels.rotation(head)[i] *= local_delta(head, yaw[i] * h, pitch[i] * h);
-        for (const std::string& eye : p.eyes) {
-            const int n = rig.find_node(eye);
-            channels.rotation(n)[i] *= local_delta(n, yaw[i] * (1.0 - h), pitch[i] * (1.0 - h));
-        }
+        const double h = head_node >= 0 ? follow[i] : 0.0;
+        if (head_node >= 0 && h > 0.0) channels.rotation(head_node)[i] *= local_delta(head, yaw[i] * h, pitch[i] * h);
+        for (const Driven& eye : eyes)
+            channels.rotation(eye.node)[i] *= local_delta(eye, yaw[i] * (1.0 - h), pitch[i] * (1.0 - h));
     }
     if (p.eyes.empty()) {
         const Controllers& c = params.controllers;

@@ -50,17 +50,39 @@ private:
         return false;
     }
 
-    // Error at key i when it is interpolated between kept keys a and b.
-    double error(std::size_t a, std::size_t b, std::size_t i) const {
-        const double u = static_cast<double>(t_.frames[i] - t_.frames[a]) / (t_.frames[b] - t_.frames[a]);
-        if (t_.path == TrackPath::Rotation) {
-            const glm::quat qa(at(a)[3], at(a)[0], at(a)[1], at(a)[2]);
-            const glm::quat qb(at(b)[3], at(b)[0], at(b)[1], at(b)[2]);
-            const glm::quat qi(at(i)[3], at(i)[0], at(i)[1], at(i)[2]);
-            const glm::quat q = glm::slerp(qa, qb, static_cast<float>(u));
-            const double d = std::min(1.0, std::abs(static_cast<double>(glm::dot(q, qi))));
-            return glm::degrees(2.0 * std::acos(d));
+    glm::quat rotation(std::size_t i) const { return glm::quat(at(i)[3], at(i)[0], at(i)[1], at(i)[2]); }
+
+    // glm::slerp(qa, qb, u) for many u between the same two keys: the same operations in the same order
+    // (so the same floats), with the arc's acos and sine taken once per span instead of once per key.
+    struct SpanSlerp {
+        glm::quat x, z;
+        bool linear = false;
+        float angle = 0.0f, sin_angle = 1.0f;
+        SpanSlerp(const glm::quat& qa, const glm::quat& qb) : x(qa), z(qb) {
+            float cos_theta = glm::dot(qa, qb);
+            if (cos_theta < 0.0f) {
+                z = -qb;
+                cos_theta = -cos_theta;
+            }
+            linear = cos_theta > 1.0f - glm::epsilon<float>();
+            if (!linear) {
+                angle = glm::acos(cos_theta);
+                sin_angle = glm::sin(angle);
+            }
         }
+        glm::quat at(float a) const {
+            if (linear) return glm::quat(glm::mix(x.w, z.w, a), glm::mix(x.x, z.x, a), glm::mix(x.y, z.y, a), glm::mix(x.z, z.z, a));
+            return (glm::sin((1.0f - a) * angle) * x + glm::sin(a * angle) * z) / sin_angle;
+        }
+    };
+
+    double u_of(std::size_t a, std::size_t b, std::size_t i) const {
+        return static_cast<double>(t_.frames[i] - t_.frames[a]) / (t_.frames[b] - t_.frames[a]);
+    }
+
+    // Error at key i when it is interpolated between kept keys a and b (not rotations: see worst_key).
+    double error(std::size_t a, std::size_t b, std::size_t i) const {
+        const double u = u_of(a, b, i);
         double worst = 0.0, sum = 0.0;
         for (std::size_t k = 0; k < c_; ++k) {
             const double v = at(a)[k] + (at(b)[k] - at(a)[k]) * u;
@@ -71,6 +93,36 @@ private:
         return t_.path == TrackPath::Weights ? worst : std::sqrt(sum);
     }
 
+    // The key between a and b (exclusive) that interpolates worst, and its error. For rotations the
+    // error is the slerp angle, 2 acos |q . qi|, which falls as the dot product rises: the worst key is
+    // the one of least dot product (the first of equal ones, as with the angles), and the acos is taken
+    // once, for it (it was a tenth of a humanoid's whole run, once per key and pass).
+    std::pair<std::size_t, double> worst_key(std::size_t a, std::size_t b) const {
+        std::size_t worst_i = a;
+        if (t_.path == TrackPath::Rotation) {
+            const SpanSlerp arc(rotation(a), rotation(b));
+            double least = 2.0;
+            for (std::size_t i = a + 1; i < b; ++i) {
+                const glm::quat q = arc.at(static_cast<float>(u_of(a, b, i)));
+                const double d = std::min(1.0, std::abs(static_cast<double>(glm::dot(q, rotation(i)))));
+                if (d < least) {
+                    least = d;
+                    worst_i = i;
+                }
+            }
+            return {worst_i, glm::degrees(2.0 * std::acos(least))};
+        }
+        double worst = -1.0;
+        for (std::size_t i = a + 1; i < b; ++i) {
+            const double e = error(a, b, i);
+            if (e > worst) {
+                worst = e;
+                worst_i = i;
+            }
+        }
+        return {worst_i, worst};
+    }
+
     // An explicit stack instead of recursion: a long monotonic ramp must not exhaust the call stack.
     void refine(std::size_t first, std::size_t last, std::vector<std::size_t>& kept) const {
         std::vector<std::pair<std::size_t, std::size_t>> spans{{first, last}};
@@ -78,15 +130,7 @@ private:
             const auto [a, b] = spans.back();
             spans.pop_back();
             if (b <= a + 1) continue;
-            std::size_t worst_i = a;
-            double worst = -1.0;
-            for (std::size_t i = a + 1; i < b; ++i) {
-                const double e = error(a, b, i);
-                if (e > worst) {
-                    worst = e;
-                    worst_i = i;
-                }
-            }
+            const auto [worst_i, worst] = worst_key(a, b);
             if (worst <= tol_) continue;
             kept.push_back(worst_i);
             spans.emplace_back(a, worst_i);

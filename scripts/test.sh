@@ -1,14 +1,19 @@
 #!/usr/bin/env bash
-# Quick start, step 2: sets up, builds and runs the whole test suite (CTest + Catch2), first in the
-# normal build (build/), then again built with AddressSanitizer + UndefinedBehaviorSanitizer
-# (build-asan/), which is what CI runs.
-#   PROMANIM_SANITIZE=0 scripts/test.sh   only the normal build (about half the time)
-#   PROMANIM_SANITIZE=only scripts/test.sh   only the sanitizer build
+# Quick start, step 2: sets up, builds and runs the whole test suite (CTest + Catch2). Every test runs
+# once, in the build where it means something:
+#   - the Catch2 suite under AddressSanitizer + UndefinedBehaviorSanitizer (build-asan/), which is what
+#     CI runs;
+#   - in the normal build (build/): the real clients (Blender, three.js and three-vrm in Chromium, the
+#     review pages), which test the files and not promanim's memory, and the [normal-build] cases, which
+#     measure the normal build itself (its allocator, its memory over 10 hours of audio). They run in the
+#     background while the sanitizer build compiles.
+#   PROMANIM_SANITIZE=0 scripts/test.sh      the whole suite in the normal build only (no sanitizer build)
+#   PROMANIM_SANITIZE=only scripts/test.sh   only the sanitizer build and its suite
 #
 # Skips are reported, never hidden: a test whose tool is missing reports "SKIPPED (tool: NAME)" and
 # CTest shows it as skipped. setup.sh installs every tool the suite uses, so here a tool skip is a
 # failure naming the tool. Missing ../shared data (a user's clone) and conditions of the machine
-# (not root, a sanitizer build) stay visible skips and are listed at the end.
+# (not root, no transparent huge pages) stay visible skips and are listed at the end.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 sanitize="${PROMANIM_SANITIZE:-1}"
@@ -17,11 +22,13 @@ sanitize="${PROMANIM_SANITIZE:-1}"
 # it configures, so the test tools cannot install behind the first build.
 scripts/setup.sh
 
-# Runs ctest in a build folder, then fails if any test skipped for a missing tool.
+# Runs ctest in a build folder (extra arguments go to ctest), then fails if any test skipped for a
+# missing tool.
 run_suite() {
   local build_dir="$1"
+  shift
   local status=0
-  ctest --test-dir "$build_dir" --output-on-failure -j "$(nproc)" || status=$?
+  ctest --test-dir "$build_dir" --output-on-failure -j "$(nproc)" "$@" || status=$?
   local log="$build_dir/Testing/Temporary/LastTest.log"
   if [[ -f "$log" ]]; then
     local tools others
@@ -39,12 +46,37 @@ run_suite() {
   return "$status"
 }
 
-if [[ "$sanitize" != only ]]; then
-  scripts/build.sh
-  run_suite build
-fi
-if [[ "$sanitize" != 0 ]]; then
-  echo "test: the same suite under AddressSanitizer + UBSan (build-asan/)"
-  PROMANIM_BUILD_DIR=build-asan scripts/build.sh -DPROMANIM_SANITIZE=ON
-  run_suite build-asan
-fi
+case "$sanitize" in
+  0)
+    scripts/build.sh
+    run_suite build
+    ;;
+  only)
+    PROMANIM_BUILD_DIR=build-asan scripts/build.sh -DPROMANIM_SANITIZE=ON
+    run_suite build-asan
+    ;;
+  *)
+    scripts/build.sh
+    # The normal build's part (clients, [normal-build]) in the background, while the sanitizer build
+    # compiles: the client tests spend much of their time starting Blender and Chromium, and the two
+    # together keep both cores busy. Its output is printed when it ends.
+    normal_log="build/Testing/normal-pass.log"
+    mkdir -p build/Testing
+    echo "test: the normal build's client and [normal-build] tests in the background ($normal_log)"
+    (run_suite build -L 'clients|normal_build' >"$normal_log" 2>&1) &
+    normal_pid=$!
+    trap 'kill "$normal_pid" 2>/dev/null || true' EXIT
+    echo "test: the Catch2 suite under AddressSanitizer + UBSan (build-asan/)"
+    asan_status=0
+    { PROMANIM_BUILD_DIR=build-asan scripts/build.sh -DPROMANIM_SANITIZE=ON && run_suite build-asan; } || asan_status=$?
+    normal_status=0
+    wait "$normal_pid" || normal_status=$?
+    trap - EXIT
+    echo "test: the normal build's client and [normal-build] tests:"
+    cat "$normal_log"
+    if ((asan_status != 0 || normal_status != 0)); then
+      echo "test: FAILED (sanitizer suite: exit $asan_status, normal build's tests: exit $normal_status)" >&2
+      exit 1
+    fi
+    ;;
+esac

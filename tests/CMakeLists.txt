@@ -37,6 +37,15 @@ endif()
 # -O2 -g, and Catch2's expression templates are most of what it compiles.
 set(PROMANIM_TEST_CODE_FLAGS "$<$<NOT:$<CONFIG:Debug>>:-O1;-g1>")
 target_compile_options(promanim_tests PRIVATE ${PROMANIM_WARNINGS} ${PROMANIM_TEST_CODE_FLAGS})
+if(PROMANIM_SANITIZE)
+  # The sanitizers check promanim (promanim_core, the promanim processes the tests start), which stays
+  # instrumented; the test code itself is compiled without them, which halves the sanitizer build's
+  # compile time for it (instrumented Catch2 assertions were 285 of its 809 CPU seconds). The runner
+  # still links the sanitizer runtimes, so in-process calls into promanim_core are checked as before.
+  # Tests that must know the build they are in read PROMANIM_SANITIZER_BUILD, not __SANITIZE_ADDRESS__.
+  target_compile_options(promanim_tests PRIVATE -fno-sanitize=all)
+  target_compile_definitions(promanim_tests PRIVATE PROMANIM_SANITIZER_BUILD=1)
+endif()
 target_compile_definitions(promanim_tests PRIVATE
   PROMANIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PROMANIM_EXE="$<TARGET_FILE:promanim>"
@@ -48,11 +57,13 @@ target_link_libraries(promanim_tests PRIVATE promanim_allocator promanim_core Ca
 add_dependencies(promanim_tests promanim promanim-make-rig)
 
 # The motion figures of one output, for scripts/motion_figures.sh (the same code the [rigmap] motion
-# test asserts on).
+# test asserts on). A tool of the normal build: the sanitizer build does not compile it.
+if(NOT PROMANIM_SANITIZE)
 add_executable(promanim-motion-figures motion_figures_main.cpp motion_figures.cpp)
 target_include_directories(promanim-motion-figures PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(promanim-motion-figures PRIVATE ${PROMANIM_WARNINGS} ${PROMANIM_TEST_CODE_FLAGS})
 target_link_libraries(promanim-motion-figures PRIVATE promanim_core nlohmann_json::nlohmann_json)
+endif()
 
 # --warn NoTests: a ctest entry whose filter matches no test case fails instead of passing silently
 # (a ';' in a test name splits it into entries that match nothing: four tests went unrun that way).
@@ -62,21 +73,36 @@ set(PROMANIM_TEST_PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 if(PROMANIM_SANITIZE)
   list(APPEND PROMANIM_TEST_PROPERTIES ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
 endif()
+# Test cases tagged [normal-build] measure the normal build itself (its allocator, its memory bound
+# over 10 hours of audio), which the sanitizers' allocator and shadow memory would make meaningless:
+# they are registered in the normal build only, with the label normal_build, so scripts/test.sh can run
+# them there beside the client tests while the rest of the suite runs under the sanitizers.
 catch_discover_tests(promanim_tests
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+  TEST_SPEC "~[normal-build]"
   EXTRA_ARGS --warn NoTests
   PROPERTIES ${PROMANIM_TEST_PROPERTIES})
-
-# The review page (--report) in a real browser: Debian chromium driven by playwright-core from
-# package-lock.json. Skipped (77) when node, chromium or node_modules/playwright-core is missing.
-find_program(PROMANIM_NODE node)
-if(PROMANIM_NODE)
-  add_test(NAME report_in_chromium
-    COMMAND ${PROMANIM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/test_report.mjs $<TARGET_FILE:promanim> ${PROJECT_SOURCE_DIR})
-else()
-  add_test(NAME report_in_chromium COMMAND sh -c "echo 'SKIPPED (tool: node): node is missing'; exit 77")
+if(NOT PROMANIM_SANITIZE)
+  catch_discover_tests(promanim_tests
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+    TEST_SPEC "[normal-build]"
+    EXTRA_ARGS --warn NoTests
+    PROPERTIES ${PROMANIM_TEST_PROPERTIES} LABELS normal_build)
 endif()
-set_tests_properties(report_in_chromium PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS "batch;browser")
+
+find_program(PROMANIM_NODE node)
+if(NOT PROMANIM_SANITIZE)
+  # The review page (--report) in a real browser: Debian chromium driven by playwright-core from
+  # package-lock.json. Skipped (77) when node, chromium or node_modules/playwright-core is missing. A
+  # client test like those below: the normal build only.
+  if(PROMANIM_NODE)
+    add_test(NAME report_in_chromium
+      COMMAND ${PROMANIM_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/test_report.mjs $<TARGET_FILE:promanim> ${PROJECT_SOURCE_DIR})
+  else()
+    add_test(NAME report_in_chromium COMMAND sh -c "echo 'SKIPPED (tool: node): node is missing'; exit 77")
+  endif()
+  set_tests_properties(report_in_chromium PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS "clients;browser;batch")
+endif()
 
 # Real clients on the example's output: Debian's Blender imports it headless (tests/blender_test.sh,
 # which also writes Blender's samples), then three.js GLTFLoader + three-vrm in chromium plays the same

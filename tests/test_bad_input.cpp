@@ -241,10 +241,10 @@ TEST_CASE("bad audio inputs are refused or accepted as documented", "[bad-input]
     }
 }
 
-TEST_CASE("10-hour audio is accepted with bounded memory", "[bad-input][long]") {
-#if defined(__SANITIZE_ADDRESS__)
+TEST_CASE("10-hour audio is accepted with bounded memory", "[bad-input][long][normal-build]") {
+#if defined(PROMANIM_SANITIZER_BUILD)
     // ASan's shadow memory and redzones make RSS meaningless and the run several times slower; the
-    // normal build checks this row.
+    // normal build checks this row ([normal-build]: the sanitizer build does not register it).
     PROMANIM_SKIP(test::Absent::environment, "AddressSanitizer build", "the 10-hour row runs in the normal build only");
 #else
     test::TempDir dir("tenhours");

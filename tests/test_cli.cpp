@@ -297,8 +297,8 @@ long anon_huge_pages_kb() {
 // option, which src/common/allocator.cpp turns on before main (docs/performance.md: without huge pages
 // the whole command takes ~1.6x the CPU time here). A block the size of a few minutes' samples must come
 // back at least partly on transparent huge pages.
-TEST_CASE("the executables' allocator puts large blocks on huge pages", "[cli]") {
-#if defined(__SANITIZE_ADDRESS__)
+TEST_CASE("the executables' allocator puts large blocks on huge pages", "[cli][normal-build]") {
+#if defined(PROMANIM_SANITIZER_BUILD)
     PROMANIM_SKIP(test::Absent::environment, "sanitizer build", "the sanitizers' allocator replaces mimalloc");
 #endif
     std::ifstream mode_file("/sys/kernel/mm/transparent_hugepage/enabled");

@@ -124,9 +124,6 @@ if(NOT CMAKE_BUILD_TYPE STREQUAL "Debug")
     analysis/track_pitch.cpp analysis/tag_vowels.cpp analysis/voice_quality.cpp analysis/formants.cpp
     analysis/band_levels.cpp analysis/analyse_speech.cpp
     PROPERTIES COMPILE_OPTIONS -O3)
-  # The command line is parsed once per run, and CLI11's templates made main.cpp the slowest file of
-  # the build at -O2 (about a minute): -O1 compiles it in two thirds of that.
-  set_source_files_properties(cli/main.cpp PROPERTIES COMPILE_OPTIONS -O1)
 endif()
 
 # The executables' allocator: mimalloc with large OS pages (common/allocator.cpp says why): linked
@@ -153,7 +150,10 @@ add_library(promanim_cli OBJECT
   cli/inspect_command.cpp
   cli/init_profile_command.cpp
 )
-target_compile_options(promanim_cli PRIVATE ${PROMANIM_WARNINGS})
+# The command line is parsed once per run and the commands only hand their options to the pipeline,
+# while CLI11's templates are most of what these files compile: -O1 (after the build type's -O2) builds
+# them in about two thirds of the time. One flag for the whole target keeps main.cpp in its unity group.
+target_compile_options(promanim_cli PRIVATE ${PROMANIM_WARNINGS} $<$<NOT:$<CONFIG:Debug>>:-O1>)
 target_include_directories(promanim_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 promanim_unity_groups(promanim_cli)
 target_link_libraries(promanim_cli PRIVATE promanim_core CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -115,12 +115,11 @@ bool points_into_animation(const std::string& issue, std::size_t index) {
 
 // Validator codes (errors and warnings) with their counts, pointers left out: leaving data out renumbers
 // accessors and buffer views, so only "no new kind of issue, and no more of one" can be compared.
-std::map<std::string, int> validator_code_counts(const fs::path& file) {
-    const auto report = test::validate_gltf(file);
-    REQUIRE(report);
-    REQUIRE(report->errors >= 0);
+std::map<std::string, int> validator_code_counts(const test::ValidatorReport& report) {
+    INFO(report.raw);
+    REQUIRE(report.errors >= 0);
     std::map<std::string, int> counts;
-    for (const std::string& issue : report->codes_and_pointers) ++counts[issue.substr(0, issue.find(' '))];
+    for (const std::string& issue : report.codes_and_pointers) ++counts[issue.substr(0, issue.find(' '))];
     return counts;
 }
 
@@ -211,11 +210,16 @@ void check_round_trip(const fs::path& rig_path, const std::string& extension, Bu
 
     // The validator reports nothing for the output that it did not report for the input, and nothing
     // inside the added animation.
-    const auto report = test::validate_gltf(out);
-    REQUIRE(report);  // the test cases require the tool before they start
+    const auto reports = test::validate_gltf_files({rig_path, out});  // one validator process for both
+    REQUIRE(reports);  // the test cases require the tool before they start
+    const test::ValidatorReport& input_report = (*reports)[0];
+    const test::ValidatorReport& report = (*reports)[1];
+    INFO(input_report.raw);
+    REQUIRE(input_report.errors >= 0);
+    REQUIRE(report.errors >= 0);
     std::set<std::string> before;
-    for (const std::string& issue : validator_issues(rig_path)) before.insert(shift_animation_pointer(issue, 1));
-    for (const std::string& issue : report->codes_and_pointers) {
+    for (const std::string& issue : input_report.codes_and_pointers) before.insert(shift_animation_pointer(issue, 1));
+    for (const std::string& issue : report.codes_and_pointers) {
         INFO("validator: " << issue);
         CHECK(before.count(issue) == 1);
         CHECK_FALSE(points_into_animation(issue, 0));
@@ -514,11 +518,12 @@ TEST_CASE("outputs without the rig's clips or without textures drop the data onl
     std::vector<fs::path> rigs = all_rigs();
     if (auto shared = test::shared_dir()) rigs.push_back(*shared / "rigs" / "VALID_Asian_M_1_Casual.glb");
     test::TempDir dir("leaveout");
+    // Each output next to the rig it came from, validated together at the end (one validator process).
+    std::vector<std::pair<fs::path, fs::path>> rig_and_output;
     for (const fs::path& rig_path : rigs) {
         INFO("rig " << rig_path);
         const RigDocument in = read_rig(rig_path, RigLimits{});
         const json& a = in.source().json;
-        const std::map<std::string, int> before = validator_code_counts(rig_path);
         const fs::path full = dir / (rig_path.stem().string() + ".full.glb");
         const WriteStats full_stats = write_animated_gltf(in, sample_tracks(in.rig()), WriteOptions{}, full);
         for (const bool clips : {true, false})
@@ -554,13 +559,25 @@ TEST_CASE("outputs without the rig's clips or without textures drop the data onl
                     // Something was left out, so the GLB is smaller than the full one.
                     const bool had = (!clips && count_of(a, "animations") > 0) || (!textures && count_of(a, "images") > 0);
                     if (std::string(ext) == ".glb" && had) CHECK(stats.bytes_written < full_stats.bytes_written);
-                    // No new kind of validator issue and no more of an old one (removed clips take theirs).
-                    for (const auto& [code, n] : validator_code_counts(out)) {
-                        INFO("validator code " << code);
-                        CHECK(n <= (before.count(code) ? before.at(code) : 0));
-                    }
+                    rig_and_output.emplace_back(rig_path, out);
                 }
             }
+    }
+    // No new kind of validator issue and no more of an old one (removed clips take theirs).
+    std::vector<fs::path> files(rigs.begin(), rigs.end());
+    for (const auto& [rig, out] : rig_and_output) files.push_back(out);
+    const auto reports = test::validate_gltf_files(files);
+    REQUIRE(reports);
+    std::map<fs::path, std::map<std::string, int>> before;
+    for (std::size_t r = 0; r < rigs.size(); ++r) before[rigs[r]] = validator_code_counts((*reports)[r]);
+    for (std::size_t i = 0; i < rig_and_output.size(); ++i) {
+        const auto& [rig, out] = rig_and_output[i];
+        INFO("output " << out << " of " << rig);
+        const auto& had = before.at(rig);
+        for (const auto& [code, n] : validator_code_counts((*reports)[rigs.size() + i])) {
+            INFO("validator code " << code);
+            CHECK(n <= (had.count(code) ? had.at(code) : 0));
+        }
     }
 }
 

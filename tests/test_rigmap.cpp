@@ -581,13 +581,16 @@ TEST_CASE("init-profile then the main command works on every shared rig and the 
             REQUIRE(clip >= 0);
             CHECK(!back.rig().clips[static_cast<std::size_t>(clip)].channels.empty());
         }
-        const auto before = test::validate_gltf(rig);
-        const auto after = test::validate_gltf(out);
-        REQUIRE(before);
-        REQUIRE(after);
+        const auto reports = test::validate_gltf_files({rig, out});  // one validator process for both
+        REQUIRE(reports);
+        const test::ValidatorReport& before = (*reports)[0];
+        const test::ValidatorReport& after = (*reports)[1];
+        INFO(before.raw);
+        REQUIRE(before.errors >= 0);
+        REQUIRE(after.errors >= 0);
         // The output adds no validator issue to those of its input (test_gltf.cpp's rule).
-        const std::set<std::string> known(before->codes_and_pointers.begin(), before->codes_and_pointers.end());
-        for (const std::string& issue : after->codes_and_pointers) {
+        const std::set<std::string> known(before.codes_and_pointers.begin(), before.codes_and_pointers.end());
+        for (const std::string& issue : after.codes_and_pointers) {
             INFO("validator: " << issue);
             CHECK(known.count(issue) == 1);
         }

@@ -135,15 +135,13 @@ bool program_available(const std::string& name) {
     return false;
 }
 
-std::optional<ValidatorReport> validate_gltf(const std::filesystem::path& file) {
-    const std::filesystem::path script = source_dir() / "scripts" / "validate-gltf.mjs";
-    if (!program_available("node") || !std::filesystem::exists(source_dir() / "node_modules" / "gltf-validator"))
-        return std::nullopt;
-    const CommandResult r = run_program({"node", script.string(), file.string()});
+namespace {
+// One line of validate-gltf.mjs's output as a report; errors -1 when the line is not its JSON.
+ValidatorReport parse_validator_line(const std::string& line, const std::string& raw) {
     ValidatorReport report;
-    report.raw = r.out + r.err;
-    const auto j = nlohmann::json::parse(r.out, nullptr, false);
-    if (j.is_discarded()) {
+    report.raw = raw;
+    const auto j = nlohmann::json::parse(line, nullptr, false);
+    if (j.is_discarded() || !j.is_object()) {
         report.errors = -1;
         return report;
     }
@@ -153,6 +151,31 @@ std::optional<ValidatorReport> validate_gltf(const std::filesystem::path& file) 
         if (m["severity"].get<int>() <= 1)
             report.codes_and_pointers.push_back(m["code"].get<std::string>() + " " + m["pointer"].get<std::string>());
     return report;
+}
+}  // namespace
+
+std::optional<std::vector<ValidatorReport>> validate_gltf_files(const std::vector<std::filesystem::path>& files) {
+    const std::filesystem::path script = source_dir() / "scripts" / "validate-gltf.mjs";
+    if (!program_available("node") || !std::filesystem::exists(source_dir() / "node_modules" / "gltf-validator"))
+        return std::nullopt;
+    std::vector<std::string> command{"node", script.string()};
+    for (const auto& f : files) command.push_back(f.string());
+    const CommandResult r = run_program(command);
+    const std::string raw = r.out + r.err;
+    // One JSON line per file, in the order given; a file the script could not read ends its output, so
+    // the missing reports say so (errors -1) with everything it printed.
+    std::vector<ValidatorReport> reports;
+    std::istringstream lines(r.out);
+    std::string line;
+    while (reports.size() < files.size() && std::getline(lines, line)) reports.push_back(parse_validator_line(line, raw));
+    while (reports.size() < files.size()) reports.push_back(parse_validator_line("", raw));
+    return reports;
+}
+
+std::optional<ValidatorReport> validate_gltf(const std::filesystem::path& file) {
+    auto reports = validate_gltf_files({file});
+    if (!reports) return std::nullopt;
+    return std::move(reports->front());
 }
 
 nlohmann::ordered_json minimal_gltf(const std::string& buffer_uri, std::size_t byte_length) {

@@ -98,6 +98,9 @@ struct ValidatorReport {
 };
 // Runs the Khronos glTF-Validator (scripts/validate-gltf.mjs). Empty when node or the npm package is missing.
 std::optional<ValidatorReport> validate_gltf(const std::filesystem::path& file);
+// The same for many files in one validator process (node's start-up is most of a small file's time),
+// one report per file, in order. Empty when node or the npm package is missing.
+std::optional<std::vector<ValidatorReport>> validate_gltf_files(const std::vector<std::filesystem::path>& files);
 
 // A minimal valid glTF (one node, one triangle) whose pieces tests can break; its one buffer has
 // byte_length bytes at buffer_uri.

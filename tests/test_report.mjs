@@ -10,33 +10,15 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { execFileSync } from 'node:child_process';
-import { createRequire } from 'node:module';
+import { Checks, browserTools, launchChromium, scriptArgs } from './browser_support.mjs';
 
-const [exe, sourceDir] = process.argv.slice(2);
-if (!exe || !sourceDir) {
-  console.error('usage: test_report.mjs PROMANIM_EXE SOURCE_DIR');
-  process.exit(2);
-}
-const chromium = '/usr/bin/chromium';
-const require = createRequire(path.join(path.resolve(sourceDir), 'package.json'));
-let playwright;
-try {
-  playwright = require('playwright-core');
-} catch {
-  console.log('SKIPPED (tool: npm packages): node_modules/playwright-core is missing (run scripts/setup.sh)');
-  process.exit(77);
-}
-if (!fs.existsSync(chromium)) {
-  console.log('SKIPPED (tool: chromium): ' + chromium + ' is missing (apt-get install chromium)');
-  process.exit(77);
-}
+const [exe, sourceDir] = scriptArgs('test_report.mjs', ['PROMANIM_EXE', 'SOURCE_DIR']);
+const { playwright } = browserTools(sourceDir, [],
+  'node_modules/playwright-core');
 
 const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'promanim-report-'));
-let failures = 0;
-const check = (ok, what) => {
-  console.log((ok ? 'ok   ' : 'FAIL ') + what);
-  if (!ok) failures++;
-};
+const checks = new Checks();
+const check = checks.check;
 
 let browser;
 try {
@@ -47,11 +29,7 @@ try {
     '--report', html, '--quiet'], { stdio: 'inherit' });
   const tags = JSON.parse(fs.readFileSync(tagsPath, 'utf8'));
 
-  browser = await playwright.chromium.launch({
-    executablePath: chromium,
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-      '--disable-background-networking', '--disable-component-update', '--disable-sync'],
-  });
+  browser = await launchChromium(playwright);
   const page = await browser.newPage({ viewport: { width: 1400, height: 900 } });
   const problems = [];
   const requests = [];
@@ -93,10 +71,9 @@ try {
   check(problems.length === 0, 'no console errors or warnings' + (problems.length ? ': ' + problems.join(' | ') : ''));
   check(requests.length === 0, 'no network requests' + (requests.length ? ': ' + requests.join(' ') : ''));
 } catch (e) {
-  console.log('FAIL ' + (e && e.stack ? e.stack : e));
-  failures++;
+  checks.fail(e);
 } finally {
   if (browser) await browser.close();
   fs.rmSync(dir, { recursive: true, force: true });
 }
-process.exit(failures ? 1 : 0);
+checks.exit();

@@ -18,34 +18,14 @@ import fs from 'node:fs';
 import path from 'node:path';
 import zlib from 'node:zlib';
 import { execFileSync } from 'node:child_process';
-import { createRequire } from 'node:module';
+import { Checks, browserTools, launchChromium, scriptArgs } from './browser_support.mjs';
 
-const [exe, sourceDir, work] = process.argv.slice(2);
-if (!exe || !sourceDir || !work) {
-  console.error('usage: test_report_media.mjs PROMANIM_EXE SOURCE_DIR WORK');
-  process.exit(2);
-}
-const chromium = '/usr/bin/chromium';
-const require = createRequire(path.join(path.resolve(sourceDir), 'package.json'));
-const modules = path.join(path.resolve(sourceDir), 'node_modules');
-let playwright;
-try {
-  playwright = require('playwright-core');
-  if (!fs.existsSync(path.join(modules, 'three/build/three.module.js'))) throw new Error('three');
-} catch {
-  console.log('SKIPPED (tool: npm packages): node_modules/playwright-core or three is missing (run scripts/setup.sh)');
-  process.exit(77);
-}
-if (!fs.existsSync(chromium)) {
-  console.log('SKIPPED (tool: chromium): ' + chromium + ' is missing (apt-get install chromium)');
-  process.exit(77);
-}
+const [exe, sourceDir, work] = scriptArgs('test_report_media.mjs', ['PROMANIM_EXE', 'SOURCE_DIR', 'WORK']);
+const { playwright, modules } = browserTools(sourceDir, ['three/build/three.module.js'],
+  'node_modules/playwright-core or three');
 
-let failures = 0;
-const check = (ok, what) => {
-  console.log((ok ? 'ok   ' : 'FAIL ') + what);
-  if (!ok) failures++;
-};
+const checks = new Checks();
+const check = checks.check;
 
 // ---- The page and what it embeds ----------------------------------------------------------------
 fs.mkdirSync(work, { recursive: true });
@@ -169,11 +149,7 @@ const changedFraction = (a, b) => {
 
 let browser;
 try {
-  browser = await playwright.chromium.launch({
-    executablePath: chromium,
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-      '--disable-background-networking', '--disable-component-update', '--disable-sync', '--mute-audio'],
-  });
+  browser = await launchChromium(playwright, ['--mute-audio']);
 
   // ---- The reference: three.js from node_modules loads the output file in a page of its own -----
   const host = 'http://promanim.invalid';
@@ -350,10 +326,8 @@ window.referenceAt = (t, names) => { mixer.setTime(t); return window.__samplePos
   check(problems.length === 0, 'no console errors or warnings' + (problems.length ? ': ' + problems.join(' | ') : ''));
   check(outside.length === 0, 'no request outside the page (only data: and blob:)' + (outside.length ? ': ' + outside.join(' ') : ''));
 } catch (e) {
-  console.log('FAIL ' + (e && e.stack ? e.stack : e));
-  failures++;
+  checks.fail(e);
 } finally {
   if (browser) await browser.close();
 }
-console.log(failures ? `${failures} check(s) failed` : 'ok: the review page plays the audio and the character in step');
-process.exit(failures ? 1 : 0);
+checks.exit('ok: the review page plays the audio and the character in step');

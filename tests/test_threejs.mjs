@@ -14,35 +14,14 @@
 import fs from 'node:fs';
 import path from 'node:path';
 import { execFileSync } from 'node:child_process';
-import { createRequire } from 'node:module';
+import { Checks, browserTools, launchChromium, scriptArgs } from './browser_support.mjs';
 
-const [exe, sourceDir, work] = process.argv.slice(2);
-if (!exe || !sourceDir || !work) {
-  console.error('usage: test_threejs.mjs PROMANIM_EXE SOURCE_DIR WORK');
-  process.exit(2);
-}
-const chromium = '/usr/bin/chromium';
-const require = createRequire(path.join(path.resolve(sourceDir), 'package.json'));
-let playwright;
-try {
-  playwright = require('playwright-core');
-  for (const m of ['three/build/three.module.js', '@pixiv/three-vrm/lib/three-vrm.module.js'])
-    if (!fs.existsSync(path.join(sourceDir, 'node_modules', m))) throw new Error(m);
-} catch {
-  console.log('SKIPPED (tool: npm packages): node_modules/playwright-core, three or @pixiv/three-vrm is missing (run scripts/setup.sh)');
-  process.exit(77);
-}
-if (!fs.existsSync(chromium)) {
-  console.log('SKIPPED (tool: chromium): ' + chromium + ' is missing (apt-get install chromium)');
-  process.exit(77);
-}
-const modules = path.join(path.resolve(sourceDir), 'node_modules');
+const [exe, sourceDir, work] = scriptArgs('test_threejs.mjs', ['PROMANIM_EXE', 'SOURCE_DIR', 'WORK']);
+const { playwright, modules } = browserTools(sourceDir, ['three/build/three.module.js', '@pixiv/three-vrm/lib/three-vrm.module.js'],
+  'node_modules/playwright-core, three or @pixiv/three-vrm');
 
-let failures = 0;
-const check = (ok, what) => {
-  console.log((ok ? 'ok   ' : 'FAIL ') + what);
-  if (!ok) failures++;
-};
+const checks = new Checks();
+const check = checks.check;
 
 // The same files Blender opened, re-made here: promanim is deterministic, so they must be identical.
 const cases = [
@@ -156,11 +135,7 @@ window.ready = true;
 
 let browser;
 try {
-  browser = await playwright.chromium.launch({
-    executablePath: chromium,
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-      '--disable-background-networking', '--disable-component-update', '--disable-sync'],
-  });
+  browser = await launchChromium(playwright);
   const page = await browser.newPage();
   const problems = [];
   page.on('console', (m) => { if (m.type() === 'error') problems.push(m.type() + ': ' + m.text()); });
@@ -279,10 +254,8 @@ try {
   check(problems.length === 0, 'no console errors: ' + problems.join(' | '));
   check(outside.length === 0, 'no request outside the test page: ' + outside.join(' '));
 } catch (err) {
-  console.log('FAIL ' + (err.stack || err));
-  failures++;
+  checks.fail(err);
 } finally {
   if (browser) await browser.close();
 }
-console.log(failures ? `${failures} check(s) failed` : 'ok: three.js plays the baked animation as Blender does');
-process.exit(failures ? 1 : 0);
+checks.exit('ok: three.js plays the baked animation as Blender does');

@@ -18,37 +18,16 @@
 import fs from 'node:fs';
 import path from 'node:path';
 import { execFileSync } from 'node:child_process';
-import { createRequire } from 'node:module';
+import { Checks, browserTools, launchChromium, scriptArgs } from './browser_support.mjs';
 
-const [exe, sourceDir, work] = process.argv.slice(2);
-if (!exe || !sourceDir || !work) {
-  console.error('usage: test_vrma.mjs PROMANIM_EXE SOURCE_DIR WORK');
-  process.exit(2);
-}
-const chromium = '/usr/bin/chromium';
-const require = createRequire(path.join(path.resolve(sourceDir), 'package.json'));
-let playwright;
-try {
-  playwright = require('playwright-core');
-  for (const m of ['three/build/three.module.js', '@pixiv/three-vrm/lib/three-vrm.module.js',
-    '@pixiv/three-vrm-animation/lib/three-vrm-animation.module.js'])
-    if (!fs.existsSync(path.join(sourceDir, 'node_modules', m))) throw new Error(m);
-} catch {
-  console.log('SKIPPED (tool: npm packages): node_modules/playwright-core, three, @pixiv/three-vrm or @pixiv/three-vrm-animation is missing (run scripts/setup.sh)');
-  process.exit(77);
-}
-if (!fs.existsSync(chromium)) {
-  console.log('SKIPPED (tool: chromium): ' + chromium + ' is missing (apt-get install chromium)');
-  process.exit(77);
-}
-const modules = path.join(path.resolve(sourceDir), 'node_modules');
+const [exe, sourceDir, work] = scriptArgs('test_vrma.mjs', ['PROMANIM_EXE', 'SOURCE_DIR', 'WORK']);
+const { playwright, modules } = browserTools(sourceDir, ['three/build/three.module.js', '@pixiv/three-vrm/lib/three-vrm.module.js',
+  '@pixiv/three-vrm-animation/lib/three-vrm-animation.module.js'],
+  'node_modules/playwright-core, three, @pixiv/three-vrm or @pixiv/three-vrm-animation');
 fs.mkdirSync(work, { recursive: true });
 
-let failures = 0;
-const check = (ok, what) => {
-  console.log((ok ? 'ok   ' : 'FAIL ') + what);
-  if (!ok) failures++;
-};
+const checks = new Checks();
+const check = checks.check;
 
 const speech = path.join(sourceDir, 'examples/speech.wav');
 const pimProfile = path.join(work, 'vrma-pim.json');
@@ -198,11 +177,7 @@ const sinceRest = (q, rest) => mul(q, inv(rest));
 
 let browser;
 try {
-  browser = await playwright.chromium.launch({
-    executablePath: chromium,
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-      '--disable-background-networking', '--disable-component-update', '--disable-sync'],
-  });
+  browser = await launchChromium(playwright);
   const page = await browser.newPage();
   const problems = [];
   // three-vrm's own note on loading Godette (a VRM 0.x look-at curve it ignores) is about the avatar, not the .vrma.
@@ -331,10 +306,8 @@ try {
   check(problems.length === 0, 'no console errors or warnings: ' + problems.join(' | '));
   check(outside.length === 0, 'no request outside the test page: ' + outside.join(' '));
 } catch (err) {
-  console.log('FAIL ' + (err.stack || err));
-  failures++;
+  checks.fail(err);
 } finally {
   if (browser) await browser.close();
 }
-console.log(failures ? `${failures} check(s) failed` : 'ok: three-vrm-animation plays the .vrma on the VRM avatars');
-process.exit(failures ? 1 : 0);
+checks.exit('ok: three-vrm-animation plays the .vrma on the VRM avatars');

@@ -172,9 +172,16 @@ TEST_CASE("Transcript: forced alignment places the phones near the truth of a co
     CHECK(p90 <= 0.060);
 }
 
-// Hidden ([.]): on the shared 2-core machine the alignment of a text that cannot fit took over 5
-// minutes with the wide beams; run it with `promanim_tests "[phones-fallback]"`.
-TEST_CASE("Transcript that is not this recording's falls back to recognition with a warning", "[.][phones-fallback]") {
+LipSyncParams transcript_source() {
+    LipSyncParams p;
+    p.source = LipSyncSource::Transcript;
+    return p;
+}
+
+// A text far longer than the recording is refused before any decoding (its phones cannot fit), so the
+// run falls back at once. This test was hidden because it hung: libespeak-ng deadlocked when the
+// process initialised it a second time (src/phones/align_transcript.cpp, espeak_pronounce).
+TEST_CASE("Transcript that is not this recording's falls back to recognition with a warning", "[phones]") {
     PROMANIM_REQUIRE_TOOL("espeak-ng");
     REQUIRE_PHONE_MODELS();
     test::TempDir dir("phones-fallback");
@@ -183,10 +190,63 @@ TEST_CASE("Transcript that is not this recording's falls back to recognition wit
     std::vector<std::string> warnings;
     const auto long_text = "This is an entirely different and much longer text that was never spoken in the recording at all, "
                            "with many more words than the audio could possibly hold in its short duration of speech.";
-    const auto phones = timed_phones(audio, a, LipSyncSource::Transcript, long_text, {}, warnings);
+    const auto phones = timed_phones(audio, a, transcript_source(), long_text, {}, warnings);
     CHECK_FALSE(phones.empty());
     REQUIRE(warnings.size() == 1);
+    INFO(warnings[0]);
     CHECK(warnings[0].find("could not be aligned") != std::string::npos);
+    CHECK(warnings[0].find(" phones cannot fit in 2.50 s") != std::string::npos);
+    // The recording's own text aligns, with no warning.
+    warnings.clear();
+    const auto own = timed_phones(audio, a, transcript_source(), "Bob put my baby's pram by the pub.", {}, warnings);
+    CHECK(warnings.empty());
+    CHECK(std::count_if(own.begin(), own.end(), [](const TimedPhone& p) { return p.phone != "SIL"; }) >= 20);
+}
+
+// The search always reaches an end: a transcript of the first two of three sentences aligned with the
+// third sentence inside its last pause before this check.
+TEST_CASE("Transcript of part of the recording falls back: heard vowels inside its pauses", "[phones]") {
+    PROMANIM_REQUIRE_TOOL("espeak-ng");
+    REQUIRE_PHONE_MODELS();
+    test::TempDir dir("phones-part");
+    const std::string first = "Bob put my baby's pram by the pub. The cat sat on the mat at the dark lake.";
+    const Audio audio = speak(dir, "three", first + " Then we all went home for a very long supper.");
+    const SpeechAnalysis a = analyse_speech(audio, AnalysisParams{});
+    std::vector<std::string> warnings;
+    const auto phones = timed_phones(audio, a, transcript_source(), first, {}, warnings);
+    CHECK_FALSE(phones.empty());
+    REQUIRE(warnings.size() == 1);
+    INFO(warnings[0]);
+    CHECK(warnings[0].find("fall in its pauses") != std::string::npos);
+}
+
+TEST_CASE("Transcript checks: phones that cannot fit, vowel counts, vowels in the aligned pauses", "[phones]") {
+    SpeechAnalysis a;
+    a.duration_s = 3.0;
+    for (int i = 0; i < 10; ++i) {
+        Vowel v;
+        v.onset_s = 0.1 + 0.18 * i;
+        v.peak_s = v.onset_s + 0.05;
+        v.offset_s = v.onset_s + 0.1;
+        a.vowels.push_back(v);
+    }
+    const LipSyncParams p = transcript_source();
+    auto words = [](std::size_t n_words, std::vector<std::string> word) { return std::vector<std::vector<std::string>>(n_words, word); };
+    CHECK(implausible_transcript(words(5, {"B", "AA", "B"}), a, p).empty());            // 5 vowels of 10: (5+2)/(10+2) within 2
+    CHECK(implausible_transcript(words(20, {"B", "AA", "B"}), a, p).empty());           // 20 of 10: 22/12 within 2
+    CHECK_FALSE(implausible_transcript(words(23, {"B", "AA", "B"}), a, p).empty());     // 25/12 > 2
+    CHECK_FALSE(implausible_transcript(words(3, {"B", "AA", "B"}), a, p).empty());      // 12/5 > 2
+    CHECK(implausible_transcript(words(101, {"S"}), a, p).find("cannot fit") != std::string::npos);  // 101 x 30 ms > 3 s
+    // An alignment covering the vowels, and one that puts the last three of ten in a pause.
+    std::vector<TimedPhone> covered{{"SIL", 0.0, 0.1}};
+    for (const Vowel& v : a.vowels) covered.push_back({"AA", v.onset_s, v.onset_s + 0.18});
+    CHECK(misaligned_transcript(covered, a, p).empty());
+    std::vector<TimedPhone> part(covered.begin(), covered.begin() + 8);
+    part.push_back({"SIL", part.back().end_s, 3.0});
+    CHECK(misaligned_transcript(part, a, p) == "3 of the 10 vowels heard fall in its pauses");
+    LipSyncParams lenient = p;
+    lenient.transcript_vowels_in_pauses = 0.3;
+    CHECK(misaligned_transcript(part, a, lenient).empty());
 }
 
 TEST_CASE("Bad transcripts exit 3 naming the file, with no output", "[phones][cli]") {

@@ -69,9 +69,21 @@ namespace promanim {
 // source is `transcript` and no transcript was given.
 LipSyncSource resolve_lipsync_source(LipSyncSource profile, std::optional<LipSyncSource> cli, bool have_transcript);
 
-// The phones of a run for its source: recognised (phonetic), or aligned to `transcript` and recognised
-// instead, with a warning, when the alignment fails. Empty for the acoustic and amplitude sources.
-std::vector<TimedPhone> timed_phones(const Audio& audio, const SpeechAnalysis& analysis, LipSyncSource source,
+// Why a transcript's phones (transcript_phones) cannot be this recording's text, checked before any
+// decoding: more phones than the recording can hold, or a vowel count that differs from the detected
+// vowels' by more than params.transcript_vowel_ratio. Empty when it is plausible.
+std::string implausible_transcript(const std::vector<std::vector<std::string>>& words, const SpeechAnalysis& analysis,
+                                   const LipSyncParams& params);
+
+// Why an alignment (align_transcript) left the recording's speech without text: more than
+// params.transcript_vowels_in_pauses of the detected vowels inside its pauses. Empty when it covers them.
+std::string misaligned_transcript(const std::vector<TimedPhone>& aligned, const SpeechAnalysis& analysis,
+                                  const LipSyncParams& params);
+
+// The phones of a run for its source (lipsync.source): recognised (phonetic), or aligned to `transcript`
+// and recognised instead, with a warning saying why, when the transcript is implausible, the alignment
+// fails or leaves speech uncovered. Empty for the acoustic and amplitude sources.
+std::vector<TimedPhone> timed_phones(const Audio& audio, const SpeechAnalysis& analysis, const LipSyncParams& lipsync,
                                      const std::string& transcript, const PhoneOptions& options,
                                      std::vector<std::string>& warnings);
 

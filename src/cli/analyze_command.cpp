@@ -70,7 +70,7 @@ int analyze(const AnalyzeOptions& o) {
     SpeechAnalysis analysis = analyse_speech(audio, profile.analysis);
     std::vector<std::string> phone_warnings;
     // The tags carry the phones (docs/analysis.md), so they are found whether or not Rhubarb's cues are asked for.
-    if (phones) analysis.phones = timed_phones(audio, analysis, profile.lipsync.source, transcript, {0, o.verbose}, phone_warnings);
+    if (phones) analysis.phones = timed_phones(audio, analysis, profile.lipsync, transcript, {0, o.verbose}, phone_warnings);
     for (const auto& [path, format] : outputs)
         write_file_atomically(path, export_tags(analysis, format, audio_path.filename().string()));
     if (rhubarb) {

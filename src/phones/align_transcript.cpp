@@ -8,6 +8,7 @@
 #include <pocketsphinx.h>
 
 #include <algorithm>
+#include <charconv>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -78,19 +79,24 @@ std::map<std::string, std::vector<std::string>> lookup_cmudict(const std::filesy
     return out;
 }
 
-// eSpeak NG keeps one process-wide synthesiser: one caller at a time, initialised and released per
-// use so nothing of it outlives the call.
+// eSpeak NG keeps one process-wide synthesiser: one caller at a time. It is initialised on first use
+// and kept for the process: libespeak-ng 1.51 deadlocks in espeak_Terminate on a process's second
+// initialise/terminate cycle (its fifo thread never answers), which hung every later transcript run of
+// a process (the test binary's transcript fallback test waited forever, not minutes).
 std::vector<std::vector<std::string>> espeak_pronounce(const std::vector<std::string>& words) {
+    std::vector<std::vector<std::string>> out(words.size());
+    if (words.empty()) return out;
     static std::mutex mutex;
     const std::lock_guard<std::mutex> lock(mutex);
-    std::vector<std::vector<std::string>> out(words.size());
-    if (espeak_Initialize(AUDIO_OUTPUT_SYNCHRONOUS, 0, nullptr, espeakINITIALIZE_DONT_EXIT) < 0)
+    enum class State { Untried, Ready, NoSynthesiser, NoVoice };
+    static State state = State::Untried;
+    if (state == State::Untried) {
+        if (espeak_Initialize(AUDIO_OUTPUT_SYNCHRONOUS, 0, nullptr, espeakINITIALIZE_DONT_EXIT) < 0) state = State::NoSynthesiser;
+        else state = espeak_SetVoiceByName("en-us") == EE_OK ? State::Ready : State::NoVoice;
+    }
+    if (state == State::NoSynthesiser)
         throw Error(ErrorKind::Dependency, "eSpeak NG could not start (install espeak-ng-data) for the transcript's unknown words");
-    struct Terminate {
-        ~Terminate() { espeak_Terminate(); }
-    } terminate;
-    if (espeak_SetVoiceByName("en-us") != EE_OK)
-        throw Error(ErrorKind::Dependency, "eSpeak NG has no en-us voice (install espeak-ng-data)");
+    if (state == State::NoVoice) throw Error(ErrorKind::Dependency, "eSpeak NG has no en-us voice (install espeak-ng-data)");
     for (std::size_t i = 0; i < words.size(); ++i) {
         const void* text = words[i].c_str();
         std::string mnemonics;
@@ -229,17 +235,86 @@ LipSyncSource resolve_lipsync_source(LipSyncSource profile, std::optional<LipSyn
     return source;
 }
 
-std::vector<TimedPhone> timed_phones(const Audio& audio, const SpeechAnalysis& analysis, LipSyncSource source,
+namespace {
+
+// pocketsphinx's phone models have three emitting states without skips: a phone lasts at least three
+// 10 ms frames, so a transcript with more phones than that fills cannot be this recording's.
+constexpr double kMinPhoneS = 0.03;
+// An aligned silence at least this long is a pause (the phone lip sync closes the mouth on it).
+constexpr double kPauseS = 0.15;
+// A detected vowel counts as inside a pause when its peak is this far inside it: the aligned phones
+// and the detected vowels come from different analyses, whose edges differ by a frame or two.
+constexpr double kPauseMarginS = 0.02;
+
+// Seconds with two decimals, independent of the locale.
+std::string seconds_text(double s) {
+    char buffer[32];
+    const auto r = std::to_chars(buffer, buffer + sizeof buffer, s, std::chars_format::fixed, 2);
+    return std::string(buffer, r.ptr) + " s";
+}
+
+std::size_t count_vowels(const std::vector<std::vector<std::string>>& words) {
+    std::size_t n = 0;
+    for (const auto& w : words) n += static_cast<std::size_t>(std::count_if(w.begin(), w.end(), is_vowel_phone));
+    return n;
+}
+
+}  // namespace
+
+std::string implausible_transcript(const std::vector<std::vector<std::string>>& words, const SpeechAnalysis& analysis,
+                                   const LipSyncParams& params) {
+    std::size_t phones = 0;
+    for (const auto& w : words) phones += w.size();
+    if (static_cast<double>(phones) * kMinPhoneS > analysis.duration_s)
+        return "its " + std::to_string(phones) + " phones cannot fit in " + seconds_text(analysis.duration_s);
+    // Vowels are the one unit both sides count without aligning anything: the transcript's from the
+    // dictionary, the recording's from the analysis (vowel F1 0.96 on the dev corpus, where the two
+    // counts differ by 0.77-1.25 times). The + 2 keeps a short phrase's one missed vowel from counting
+    // as a factor of two.
+    const double text = static_cast<double>(count_vowels(words)) + 2.0;
+    const double heard = static_cast<double>(analysis.vowels.size()) + 2.0;
+    if (text > params.transcript_vowel_ratio * heard || heard > params.transcript_vowel_ratio * text)
+        return "it has " + std::to_string(count_vowels(words)) + " vowels, the recording " + std::to_string(analysis.vowels.size());
+    return {};
+}
+
+std::string misaligned_transcript(const std::vector<TimedPhone>& aligned, const SpeechAnalysis& analysis,
+                                  const LipSyncParams& params) {
+    if (analysis.vowels.empty()) return {};
+    // The search always ends somewhere: a transcript of half the recording "aligns" with the other half
+    // in its last pause. Detected vowels inside the aligned pauses are speech the text does not cover.
+    std::size_t in_pauses = 0;
+    std::size_t k = 0;
+    for (const Vowel& v : analysis.vowels) {
+        while (k < aligned.size() && aligned[k].end_s - kPauseMarginS <= v.peak_s) ++k;
+        if (k < aligned.size() && aligned[k].phone == "SIL" && aligned[k].end_s - aligned[k].start_s >= kPauseS &&
+            aligned[k].start_s + kPauseMarginS <= v.peak_s)
+            ++in_pauses;
+    }
+    const double share = static_cast<double>(in_pauses) / static_cast<double>(analysis.vowels.size());
+    if (share > params.transcript_vowels_in_pauses)
+        return std::to_string(in_pauses) + " of the " + std::to_string(analysis.vowels.size()) +
+               " vowels heard fall in its pauses";
+    return {};
+}
+
+std::vector<TimedPhone> timed_phones(const Audio& audio, const SpeechAnalysis& analysis, const LipSyncParams& lipsync,
                                      const std::string& transcript, const PhoneOptions& options,
                                      std::vector<std::string>& warnings) {
-    if (source == LipSyncSource::Transcript) {
-        const std::vector<TimedPhone> aligned = align_transcript(audio, transcript_phones(transcript, find_phone_models()), options);
-        if (!aligned.empty()) return aligned;
-        warnings.push_back("the transcript could not be aligned to the recording (is it the text that was spoken?): "
-                           "the lip sync uses recognised phones instead (--lipsync phonetic)");
+    if (lipsync.source == LipSyncSource::Transcript) {
+        const auto words = transcript_phones(transcript, find_phone_models());
+        // Checked before decoding, so another text falls back at once instead of after a search.
+        std::string why = implausible_transcript(words, analysis, lipsync);
+        if (why.empty()) {
+            std::vector<TimedPhone> aligned = align_transcript(audio, words, options);
+            why = aligned.empty() ? "the search did not reach its end" : misaligned_transcript(aligned, analysis, lipsync);
+            if (why.empty()) return aligned;
+        }
+        warnings.push_back("the transcript could not be aligned to the recording (" + why +
+                           "; is it the text that was spoken?): the lip sync uses recognised phones instead (--lipsync phonetic)");
         return recognise_phones(audio, analysis, options);
     }
-    if (source == LipSyncSource::Phonetic) return recognise_phones(audio, analysis, options);
+    if (lipsync.source == LipSyncSource::Phonetic) return recognise_phones(audio, analysis, options);
     return {};
 }
 

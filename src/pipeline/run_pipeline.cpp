@@ -263,7 +263,7 @@ RunReport run_pipeline(const RunRequest& request) {
     clock.lap("analyse");
 
     if (profile.lipsync.enabled && driven(profile.controllers.jaw)) {
-        analysis.phones = timed_phones(audio, analysis, profile.lipsync.source, transcript,
+        analysis.phones = timed_phones(audio, analysis, profile.lipsync, transcript,
                                        {request.phone_threads, request.verbose}, report.warnings);
         clock.lap("phones");
     }

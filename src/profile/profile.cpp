@@ -442,6 +442,14 @@ std::vector<KeySpec> make_schema() {
          "transcript sources; 1 = off)");
     lips("lip_consonant_open", &LipSyncParams::lip_consonant_open, "", 0, 0.5,
          "phonetic and transcript sources: jaw openness on /f v/ (lower lip to the teeth) and /w/ (rounded lips)");
+    lips("transcript_vowel_ratio", &LipSyncParams::transcript_vowel_ratio, "", 1.1, 10,
+         "transcript source: the transcript's vowel count and the recording's detected vowels (each plus 2) may differ by at "
+         "most this factor; a transcript outside it is not this recording's text and is not aligned (the run warns and "
+         "recognises the phones instead)");
+    lips("transcript_vowels_in_pauses", &LipSyncParams::transcript_vowels_in_pauses, "", 0, 1,
+         "transcript source: an alignment that puts more than this share of the detected vowels inside its pauses (150 ms "
+         "or more) left speech without text (a transcript of part of the recording, another text): the run warns and "
+         "recognises the phones instead");
     lips("noise_percentile", &LipSyncParams::noise_percentile, "", 0, 0.5,
          "each band's steady noise floor, its level at this quantile of the file's frames, is subtracted (in power) before "
          "the consonants are read, so noise under speech does not look like frication (0 = off; acoustic)");

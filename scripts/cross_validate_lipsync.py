@@ -2,7 +2,7 @@
 """Cross-validation of the acoustic lip sync's defaults on the dev corpus (issue 13).
 
 usage: scripts/cross_validate_lipsync.py EXE RIG PROFILE CORPUS_DIR [--folds K] [--extra DIR ...]
-                                         [--grid default|none] [--jobs N]
+                                         [--grid default|vowels|none] [--jobs N]
 
 Defaults tuned on the whole dev corpus scored much lower on a held-out set before, so the figures
 that matter are the held-out ones. The utterances are split into K folds (default 5): an utterance
@@ -41,6 +41,12 @@ GRIDS = {
         'lipsync.lingual_burst_db': [6.0, 9.0],
         'lipsync.labial_upper_db': [-12.0, -9.0],
         'lipsync.close_vowel_open': [0.3, 0.45],
+    },
+    # Vowel height (the F1 anchors) and the jaw's smoothing: the keys vowel_open moves with.
+    'vowels': {
+        'lipsync.close_vowel_f1_hz': [300.0, 350.0],
+        'lipsync.open_vowel_f1_hz': [700.0, 800.0],
+        'lipsync.smoothing_ms': [15.0, 25.0],
     },
     'none': {},
 }

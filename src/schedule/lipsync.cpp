@@ -54,12 +54,15 @@ std::vector<float> running_max(const std::vector<float>& x, std::size_t radius) 
     return out;
 }
 
-// Jaw height of each frame from the vowels' F1: at each vowel peak close_vowel_open (F1 at or below
-// close_vowel_f1_hz) .. 1 (at or above open_vowel_f1_hz), linear between peaks; vowels without a
-// measured F1 count as open (the paper's jaw).
+// Jaw height of each frame from the vowels' F1: over each vowel close_vowel_open (F1 at or below
+// close_vowel_f1_hz) .. 1 (at or above open_vowel_f1_hz), linear from one vowel's offset to the next's
+// onset; vowels without a measured F1 count as open (the paper's jaw).
 std::vector<float> vowel_height(const SpeechAnalysis& analysis, const LipSyncParams& p, const Contour& grid, std::size_t n) {
     std::vector<float> out(n, 1.0f);
     if (p.close_vowel_open >= 1.0 || analysis.vowels.empty()) return out;
+    // Each vowel holds its height from onset to offset, and the jaw glides from one vowel's height to the
+    // next over the consonants between them: knots at the vowel peaks alone gave every frame of a close
+    // vowel between two open ones the open vowels' height (dev corpus vowel_open 0.208 -> 0.235).
     std::vector<std::pair<double, double>> knots;  // (time, height)
     for (const Vowel& v : analysis.vowels) {
         double h = 1.0;
@@ -67,7 +70,14 @@ std::vector<float> vowel_height(const SpeechAnalysis& analysis, const LipSyncPar
             const double u = std::clamp((*v.f1_hz - p.close_vowel_f1_hz) / (p.open_vowel_f1_hz - p.close_vowel_f1_hz), 0.0, 1.0);
             h = p.close_vowel_open + (1.0 - p.close_vowel_open) * u;
         }
-        knots.emplace_back(v.peak_s, h);
+        // Vowels do not overlap; should one start before the previous knot, its peak alone keeps the
+        // knots in time order.
+        if (knots.empty() || knots.back().first < v.onset_s) {
+            knots.emplace_back(v.onset_s, h);
+            knots.emplace_back(std::max(v.offset_s, v.onset_s + 1e-3), h);
+        } else {
+            knots.emplace_back(std::max(v.peak_s, knots.back().first), h);
+        }
     }
     std::size_t k = 0;
     for (std::size_t i = 0; i < out.size(); ++i) {
@@ -227,6 +237,8 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
     }
     // Step 3: runs of closed frames (one open frame inside a run does not split it) become closures.
     const double min_closure = params.min_closure_ms / 1000.0;
+    // Frames of a tongue stop's closure: silent, yet the jaw is not shut (teeth near, lips apart).
+    std::vector<char> lingual_stop(n, 0);
     std::vector<std::pair<double, double>> closures;  // (close, release) in seconds
     for (std::size_t i = 0; i < n;) {
         if (kind[i] != Frame::Closed) { ++i; continue; }
@@ -247,7 +259,10 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
             burst = std::max<double>(burst, std::max(bv.high[k], bv.upper[k]) - bv.mid[k]);
         }
         if (burst >= params.lingual_burst_db) {
-            for (std::size_t k = i; k < j; ++k) kind[k] = Frame::Alveolar;
+            for (std::size_t k = i; k < j; ++k) {
+                kind[k] = Frame::Alveolar;
+                lingual_stop[k] = 1;
+            }
             i = j;
             continue;
         }
@@ -267,6 +282,10 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
     // Vowel height scales the amplitude jaw; frication and alveolar murmur bring the teeth near together.
     // Outside the lip closures the lips part in speech: no speech frame is shut by the height scaling.
     for (std::size_t i = 0; i < n; ++i) {
+        if (lingual_stop[i]) {
+            open[i] = static_cast<float>(params.consonant_open);
+            continue;
+        }
         if (open[i] <= 0.0f) continue;
         if (kind[i] == Frame::Sibilant || kind[i] == Frame::Labiodental || kind[i] == Frame::Alveolar)
             open[i] = static_cast<float>(params.consonant_open);

@@ -42,11 +42,11 @@ GRIDS = {
         'lipsync.labial_upper_db': [-12.0, -9.0],
         'lipsync.close_vowel_open': [0.3, 0.45],
     },
-    # Vowel height (the F1 anchors) and the jaw's smoothing: the keys vowel_open moves with.
+    # Vowel height: the F1 anchors of a close and an open vowel (the keys vowel_open moves with; the
+    # dev corpus's detected close vowels have F1 medians of 300-420 Hz, its open ones 650-880 Hz).
     'vowels': {
-        'lipsync.close_vowel_f1_hz': [300.0, 350.0],
-        'lipsync.open_vowel_f1_hz': [700.0, 800.0],
-        'lipsync.smoothing_ms': [15.0, 25.0],
+        'lipsync.close_vowel_f1_hz': [300.0, 350.0, 400.0],
+        'lipsync.open_vowel_f1_hz': [650.0, 700.0, 800.0],
     },
     'none': {},
 }

@@ -220,6 +220,28 @@ TEST_CASE("Transcript of part of the recording falls back: heard vowels inside i
     CHECK(warnings[0].find("fall in its pauses") != std::string::npos);
 }
 
+// libespeak-ng 1.51 hangs in espeak_Terminate on a process's second initialise/terminate cycle, so a
+// batch worker froze on its second transcript with a word CMUdict lacks ("pram"): eSpeak is now
+// started once per process.
+TEST_CASE("A batch of transcript jobs in one worker finishes (eSpeak started once per process)", "[phones][batch]") {
+    PROMANIM_REQUIRE_TOOL("espeak-ng");
+    REQUIRE_PHONE_MODELS();
+    test::TempDir dir("phones-batch");
+    const std::string text = "Bob put my baby's pram by the pub.";
+    speak(dir, "a", text);
+    test::write_text(dir / "a.txt", text + "\n");
+    std::string manifest = "audio,output,transcript\n";
+    for (const char* name : {"one", "two", "three"})
+        manifest += (dir / "a.wav").string() + "," + (dir / (std::string(name) + ".glb")).string() + "," + (dir / "a.txt").string() + "\n";
+    test::write_text(dir / "jobs.csv", manifest);
+    const auto r = test::run_promanim({"batch", (dir / "jobs.csv").string(), "--rig", test::bundled_rig().string(), "--profile",
+                                       test::bundled_profile().string(), "--jobs", "1"});
+    INFO(r.out << r.err);
+    CHECK(r.exit_code == 0);
+    for (const char* name : {"one", "two", "three"}) CHECK(std::filesystem::exists(dir / (std::string(name) + ".glb")));
+    CHECK(r.err.find("could not be aligned") == std::string::npos);
+}
+
 TEST_CASE("Transcript checks: phones that cannot fit, vowel counts, vowels in the aligned pauses", "[phones]") {
     SpeechAnalysis a;
     a.duration_s = 3.0;

@@ -783,15 +783,16 @@ TEST_CASE("lip sync on the dev corpus: regression pins of lipsync_score.py", "[s
     const auto line = r.out.substr(r.out.rfind('{'));
     const auto s = nlohmann::json::parse(line);
     WARN("lipsync_score.py (dev corpus): " << line);
-    const double regression_pin_closure = 0.78, regression_pin_open_in_closure = 0.14, regression_pin_chatter = 0.15,
-                 regression_pin_r = 0.63, regression_pin_vowel_open = 0.19;
-    // Measured with the defaults chosen by scripts/cross_validate_lipsync.py (before: 0.753, 0.132,
-    // 0.128, 0.649, 0.244; the paper's amplitude jaw: 0.148, 0.595, 0.003, 0.516, 0.016).
+    const double regression_pin_closure = 0.78, regression_pin_open_in_closure = 0.14, regression_pin_chatter = 0.14,
+                 regression_pin_r = 0.64, regression_pin_vowel_open = 0.22;
+    // Measured with the defaults chosen by scripts/cross_validate_lipsync.py (before: 0.815, 0.123,
+    // 0.125, 0.656, 0.208, and 0.753, 0.132, 0.128, 0.649, 0.244 before that; the paper's amplitude
+    // jaw: 0.148, 0.595, 0.003, 0.516, 0.016).
     CHECK(s["closure"].get<double>() >= regression_pin_closure);                  // measured 0.815
-    CHECK(s["open_in_closure"].get<double>() <= regression_pin_open_in_closure);  // measured 0.123
-    CHECK(s["chatter"].get<double>() <= regression_pin_chatter);                  // measured 0.125
-    CHECK(s["r"].get<double>() >= regression_pin_r);                              // measured 0.656
-    CHECK(s["vowel_open"].get<double>() >= regression_pin_vowel_open);            // measured 0.208
+    CHECK(s["open_in_closure"].get<double>() <= regression_pin_open_in_closure);  // measured 0.124
+    CHECK(s["chatter"].get<double>() <= regression_pin_chatter);                  // measured 0.120
+    CHECK(s["r"].get<double>() >= regression_pin_r);                              // measured 0.662
+    CHECK(s["vowel_open"].get<double>() >= regression_pin_vowel_open);            // measured 0.235
 }
 
 TEST_CASE("noise and a hum without speech keep the mouth shut", "[schedule]") {

@@ -8,6 +8,7 @@
 #include <pocketsphinx.h>
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <fstream>
 #include <iostream>
@@ -170,22 +171,12 @@ std::vector<TimedPhone> align_transcript(const Audio& audio, const std::vector<s
     const PhoneModels models = find_phone_models();
     // Wide beams: the grammar allows essentially one path, and narrower ones (the recognition's 1e-20,
     // even 1e-60) pruned it away on a third of the dev corpus ("Final result does not match the
-    // grammar"); a linear grammar keeps few states alive even so.
-    // Started in allphone mode with an empty dictionary: without a search of its own pocketsphinx would
-    // load the full word language model and CMUdict, seconds of start-up this never uses.
-    const phones::Decoder decoder({"-hmm", models.hmm.string(), "-allphone", models.phone_lm.string(), "-dict", "/dev/null",
-                                   "-beam", "1e-120", "-pbeam", "1e-120", "-wbeam", "1e-100", "-remove_silence", "no", "-samprate", "16000",
-                                   "-fsgusefiller", "no", "-bestpath", "no"},
-                                  options.verbose);
-    ps_decoder_t* ps = decoder.get();
-    std::set<std::string> used{"SIL"};
-    for (const auto& w : words) used.insert(w.begin(), w.end());
-    for (const std::string& p : used) {
-        std::string word = p;
-        std::transform(word.begin(), word.end(), word.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-        if (ps_add_word(ps, word.c_str(), p.c_str(), FALSE) < 0)
-            throw Error(ErrorKind::Internal, "pocketsphinx refused the phone word " + word);
-    }
+    // grammar"); a linear grammar keeps few states alive even so. Where the first search still loses
+    // the path, a second one with wider beams, the word exits' too, is tried: the 10 dB SNR copy of a
+    // dev utterance loses it at word exits of 1e-100 and keeps it from 1e-160. Only a failed search is
+    // repeated, so what aligns at once aligns as before.
+    const std::array<std::array<const char*, 2>, 2> passes{{{"1e-120", "1e-100"}, {"1e-160", "1e-160"}}};
+    const std::vector<std::int16_t> pcm = phones::to_16k_pcm(audio);
     std::string rule = "#JSGF V1.0;\ngrammar transcript;\npublic <utterance> = [ sil ]";
     std::size_t expected = 0;
     for (const auto& w : words) {
@@ -198,19 +189,35 @@ std::vector<TimedPhone> align_transcript(const Audio& audio, const std::vector<s
         rule += " [ sil ]";
     }
     rule += ";\n";
-    if (ps_set_jsgf_string(ps, "transcript", rule.c_str()) < 0 || ps_set_search(ps, "transcript") < 0)
-        throw Error(ErrorKind::Internal, "pocketsphinx rejected the transcript grammar");
-    const std::vector<std::int16_t> pcm = phones::to_16k_pcm(audio);
-    out = decoder.decode(pcm, 0.0);
-    // The best path must be the whole grammar: the search ends on the best partial path when the
-    // recording does not fit the transcript (another text, a cut recording).
-    std::size_t spoken = 0;
-    for (const TimedPhone& p : out) spoken += p.phone != "SIL";
-    if (spoken != expected) {
+    std::set<std::string> used{"SIL"};
+    for (const auto& w : words) used.insert(w.begin(), w.end());
+    for (const auto& [beam, word_beam] : passes) {
+        // Started in allphone mode with an empty dictionary: without a search of its own pocketsphinx
+        // would load the full word language model and CMUdict, seconds of start-up this never uses.
+        const phones::Decoder decoder({"-hmm", models.hmm.string(), "-allphone", models.phone_lm.string(), "-dict", "/dev/null",
+                                       "-beam", beam, "-pbeam", beam, "-wbeam", word_beam, "-remove_silence", "no", "-samprate",
+                                       "16000", "-fsgusefiller", "no", "-bestpath", "no"},
+                                      options.verbose);
+        ps_decoder_t* ps = decoder.get();
+        for (const std::string& p : used) {
+            std::string word = p;
+            std::transform(word.begin(), word.end(), word.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+            if (ps_add_word(ps, word.c_str(), p.c_str(), FALSE) < 0)
+                throw Error(ErrorKind::Internal, "pocketsphinx refused the phone word " + word);
+        }
+        if (ps_set_jsgf_string(ps, "transcript", rule.c_str()) < 0 || ps_set_search(ps, "transcript") < 0)
+            throw Error(ErrorKind::Internal, "pocketsphinx rejected the transcript grammar");
+        out = decoder.decode(pcm, 0.0);
+        // The best path must be the whole grammar: the search ends on the best partial path when the
+        // recording does not fit the transcript (another text, a cut recording).
+        std::size_t spoken = 0;
+        for (const TimedPhone& p : out) spoken += p.phone != "SIL";
+        if (spoken == expected) break;
         if (options.verbose) {
             std::string path;
             for (const TimedPhone& p : out) path += " " + p.phone;
-            std::cerr << "promanim: alignment reached " << spoken << " of the transcript's " << expected << " phones:" << path << "\n";
+            std::cerr << "promanim: alignment (beam " << beam << ") reached " << spoken << " of the transcript's " << expected
+                      << " phones:" << path << "\n";
         }
         out.clear();
     }

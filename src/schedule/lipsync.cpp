@@ -2,8 +2,8 @@
 // with Maya's filterCurve; that keeps the mouth open through /m/, /b/, /p/ (a nasal or a voiced stop is
 // loud) and makes /i/ and /a/ look alike. The acoustic source (the default) keeps the paper's amplitude
 // jaw and adds, from the signal alone and so in any language (docs/scheduler.md "Lip sync"):
-//   1. vowel height: the jaw opens by the vowel's F1 (close vowels ~half as wide as open ones),
-//      interpolated from vowel peak to vowel peak, so the jaw glides between vowel heights;
+//   1. vowel height: the jaw opens by the vowel's F1 (close vowels ~half as wide as open ones), held
+//      over each vowel and interpolated from one vowel to the next, so the jaw glides between heights;
 //   2. consonants, frame by frame, from the band levels measured against the nearby vowel (the loudest
 //      frame within local_ms): a stop closure is a gap in the broadband level; a frame whose
 //      first-formant band has gone is a consonant, and its spectrum says which kind: high band =
@@ -13,7 +13,8 @@
 //   3. lip closures: held at least min_closure_ms, ending at the release (the lips close before a
 //      stop's burst, not around it), approached from close_ms before (anticipation) and opened within
 //      release_ms after. The jaw closes with the lips even when the murmur is loud; the PP shape presses
-//      the lips over the closed jaw, and FF/SS/nn shapes mark the other consonants.
+//      the lips over the closed jaw, and FF/SS/nn shapes mark the other consonants. A closure released
+//      into a tongue burst (/t d k g/) keeps the lips apart and the jaw at consonant_open, silent or not.
 // Steps of the amplitude jaw (both sources):
 //   a. level relative to the file's loud speech (95th percentile of the envelope), so a quiet
 //      recording opens the mouth as wide as a loud one, but never below an absolute silence floor;

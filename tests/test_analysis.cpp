@@ -663,3 +663,39 @@ TEST_CASE("band levels: each band hears its own frequencies, frame by frame on t
     CHECK(at(b.mid_db, 0.45) == Approx(-17.9).margin(1.0));
     for (const Contour* c : {&b.low_db, &b.mid_db, &b.upper_db, &b.high_db}) CHECK(at(*c, 1.1) <= -100.0f);
 }
+
+TEST_CASE("per_locution_group: each group's features are z-scored against that group only", "[analysis]") {
+    // Two locution groups of 9 vowels: the second is 12 dB louder throughout, and each has one vowel
+    // 6 dB above the rest of its group. Against the whole file every vowel of the loud group is far
+    // above the centre; per group only the two stand-outs are, with the same score.
+    std::vector<Vowel> vs(18);
+    for (std::size_t i = 0; i < vs.size(); ++i) {
+        const bool loud = i >= 9;
+        vs[i].onset_s = 0.3 * static_cast<double>(i), vs[i].offset_s = vs[i].onset_s + 0.1;
+        vs[i].peak_s = vs[i].onset_s + 0.05;
+        vs[i].intensity_db = vs[i].intensity_mean_db = -25.0;
+        vs[i].broadband_db = (loud ? -8.0 : -20.0) + (i % 9 == 4 ? 6.0 : 0.3 * static_cast<double>(i % 2));
+        vs[i].locution_group = loud ? 1 : 0;
+    }
+    ProminenceParams p;
+    p.next_contrast_weight = p.duration_weight = p.pitch_weight = p.previous_contrast_weight = 0.0;
+    auto whole = vs;
+    analysis::tag_prominence(whole, p);
+    CHECK(whole[11].prominence > whole[2].prominence);  // ordinary vowels: the loud group's rank higher
+    CHECK(whole[11].prominence_score > whole[4].prominence_score);  // even above the quiet group's stand-out
+    p.per_locution_group = true;
+    auto grouped = vs;
+    analysis::tag_prominence(grouped, p);
+    for (std::size_t i = 0; i < grouped.size(); ++i) {
+        INFO("vowel " << i << " score " << grouped[i].prominence_score);
+        CHECK((grouped[i].prominence == 3) == (i % 9 == 4));
+    }
+    CHECK(grouped[4].prominence_score == Approx(grouped[13].prominence_score));
+    // One group: the same as the whole file, to the bit.
+    for (Vowel& v : vs) v.locution_group = 0;
+    auto one = vs, file = vs;
+    analysis::tag_prominence(one, p);
+    p.per_locution_group = false;
+    analysis::tag_prominence(file, p);
+    for (std::size_t i = 0; i < vs.size(); ++i) CHECK(one[i].prominence_score == file[i].prominence_score);
+}

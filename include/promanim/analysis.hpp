@@ -94,6 +94,10 @@ struct ProminenceParams {
     int context_vowels = 1;           // neighbours each side for peak intensity and duration; [0, 5], 0 = utterance only
     int broadband_context_vowels = 0; // neighbours each side for broadband energy; [0, 5], 0 = utterance only
     int pitch_context_vowels = 3;     // neighbours each side for F0 max; [0, 8]
+    // z-score each feature against its locution group (section 2.2: vowels between pauses of
+    // groups.locution_pause_ms) instead of the whole file, so a long recording or a monologue of
+    // several utterances is normalised phrase by phrase (chosen by cross-validation, docs/analysis.md).
+    bool per_locution_group = false;
     // Default weights and thresholds were chosen on the development corpus (docs/analysis.md
     // "Prominence": a search over broad grids, then the flattest region around the best joint score of
     // level-3 precision and rank correlation, not the single best point).

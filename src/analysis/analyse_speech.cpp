@@ -113,8 +113,8 @@ SpeechAnalysis analyse_speech(const Audio& audio, const AnalysisParams& params) 
     measure_formants(out.vowels, x1, rate1, params.formants);
     out.bands = band_levels_db(x1, rate1, out.rms_db.step_s, out.duration_s);
     tag_emotion(out.vowels);
+    group_vowels(out, params.groups);  // first: prominence may normalise per locution group
     tag_prominence(out.vowels, params.prominence);
-    group_vowels(out, params.groups);
     out.f0_hz = std::move(pitch.f0_hz);
     if (out.vowels.empty()) out.warnings.push_back("no vowels found (silence, noise or unvoiced audio?)");
     return out;

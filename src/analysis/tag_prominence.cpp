@@ -13,7 +13,8 @@
 //   next vowel's mean dB (stressed vowels are followed by weaker ones; the last vowel has none),
 //   D = log duration minus its neighbours' mean, P = F0 max (st) minus its pitch_context_vowels
 //   neighbours' mean (voiced neighbours only), H = HNR dB;
-// each becomes a robust z-score against the utterance (a missing value - unvoiced, no HNR, no
+// each becomes a robust z-score against the utterance, or with per_locution_group against the vowel's
+// locution group (its neighbours' contrasts still cross group borders) (a missing value - unvoiced, no HNR, no
 // neighbours - is 0, i.e. "at the centre"). Two scores, because stress and accent differ: the accent
 // score sum(w z) / sum(w) (exported as prominence_score) above level3_k makes a vowel level 3; below
 // it, the stress score, which adds Q = broadband level minus the previous vowel's (stress alternates:
@@ -70,8 +71,27 @@ std::vector<double> robust_z(const std::vector<std::optional<double>>& x) {
     return z;
 }
 
+// robust_z within each run of vowels of one locution group (groups are consecutive), or over all of x.
+std::vector<double> robust_z_grouped(const std::vector<std::optional<double>>& x, const std::vector<Vowel>& vs,
+                                     bool per_group) {
+    if (!per_group) return robust_z(x);
+    std::vector<double> z(x.size(), 0.0);
+    for (std::size_t b = 0; b < x.size();) {
+        std::size_t e = b + 1;
+        while (e < x.size() && vs[e].locution_group == vs[b].locution_group) ++e;
+        const std::vector<double> zg = robust_z(std::vector<std::optional<double>>(x.begin() + static_cast<std::ptrdiff_t>(b),
+                                                                                   x.begin() + static_cast<std::ptrdiff_t>(e)));
+        std::copy(zg.begin(), zg.end(), z.begin() + static_cast<std::ptrdiff_t>(b));
+        b = e;
+    }
+    return z;
+}
+
 void tag_prominence_combined(std::vector<Vowel>& vs, const ProminenceParams& p) {
     const std::size_t n = vs.size();
+    const auto zscore = [&](const std::vector<std::optional<double>>& x) {
+        return robust_z_grouped(x, vs, p.per_locution_group);
+    };
     std::vector<std::optional<double>> peak(n), mean(n), broadband(n), dur(n), pitch(n), hnr(n);
     for (std::size_t i = 0; i < n; ++i) {
         peak[i] = vs[i].intensity_db;
@@ -81,14 +101,14 @@ void tag_prominence_combined(std::vector<Vowel>& vs, const ProminenceParams& p) 
         if (vs[i].f0_max_hz && *vs[i].f0_max_hz > 0.0) pitch[i] = 12.0 * std::log2(*vs[i].f0_max_hz / 100.0);
         hnr[i] = vs[i].hnr_db;
     }
-    const std::vector<double> zi = robust_z(local_contrast(peak, p.context_vowels));
-    const std::vector<double> zm = robust_z(mean);
-    const std::vector<double> zb = robust_z(local_contrast(broadband, p.broadband_context_vowels));
-    const std::vector<double> zn = robust_z(step_contrast(mean, +1));
-    const std::vector<double> zd = robust_z(local_contrast(dur, p.context_vowels));
-    const std::vector<double> zp = robust_z(local_contrast(pitch, p.pitch_context_vowels));
-    const std::vector<double> zh = robust_z(hnr);
-    const std::vector<double> zq = robust_z(step_contrast(broadband, -1));
+    const std::vector<double> zi = zscore(local_contrast(peak, p.context_vowels));
+    const std::vector<double> zm = zscore(mean);
+    const std::vector<double> zb = zscore(local_contrast(broadband, p.broadband_context_vowels));
+    const std::vector<double> zn = zscore(step_contrast(mean, +1));
+    const std::vector<double> zd = zscore(local_contrast(dur, p.context_vowels));
+    const std::vector<double> zp = zscore(local_contrast(pitch, p.pitch_context_vowels));
+    const std::vector<double> zh = zscore(hnr);
+    const std::vector<double> zq = zscore(step_contrast(broadband, -1));
     const double wsum = p.intensity_weight + p.intensity_mean_weight + p.broadband_weight + p.next_contrast_weight +
                         p.duration_weight + p.pitch_weight + p.voice_weight;
     const double stress_wsum = wsum + p.previous_contrast_weight;

@@ -301,6 +301,10 @@ std::vector<KeySpec> make_schema() {
     boolean("analysis.prominence.combined", [a](Profile& p) -> bool& { return a(p).prominence.combined; },
             "one weighted score of local-contrast features, each level_k it passes promotes a level (default); "
             "false = the paper's count of features above pitch_k/intensity_k/duration_k");
+    boolean("analysis.prominence.per_locution_group",
+            [a](Profile& p) -> bool& { return a(p).prominence.per_locution_group; },
+            "z-score the combined score's features against each locution group (vowels between pauses of "
+            "groups.locution_pause_ms) instead of the whole file");
     integer("analysis.prominence.context_vowels", [a](Profile& p) -> int& { return a(p).prominence.context_vowels; },
             "vowels", 0, 5, "neighbours on each side that peak intensity and duration are contrasted with; 0 = utterance only");
     integer("analysis.prominence.broadband_context_vowels",

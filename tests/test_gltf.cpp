@@ -116,8 +116,7 @@ bool points_into_animation(const std::string& issue, std::size_t index) {
 // Validator codes (errors and warnings) with their counts, pointers left out: leaving data out renumbers
 // accessors and buffer views, so only "no new kind of issue, and no more of one" can be compared.
 std::map<std::string, int> validator_code_counts(const test::ValidatorReport& report) {
-    INFO(report.raw);
-    REQUIRE(report.errors >= 0);
+    test::require_validator_report(report);
     std::map<std::string, int> counts;
     for (const std::string& issue : report.codes_and_pointers) ++counts[issue.substr(0, issue.find(' '))];
     return counts;
@@ -214,9 +213,8 @@ void check_round_trip(const fs::path& rig_path, const std::string& extension, Bu
     REQUIRE(reports);  // the test cases require the tool before they start
     const test::ValidatorReport& input_report = (*reports)[0];
     const test::ValidatorReport& report = (*reports)[1];
-    INFO(input_report.raw);
-    REQUIRE(input_report.errors >= 0);
-    REQUIRE(report.errors >= 0);
+    test::require_validator_report(input_report);
+    test::require_validator_report(report);
     std::set<std::string> before;
     for (const std::string& issue : input_report.codes_and_pointers) before.insert(shift_animation_pointer(issue, 1));
     for (const std::string& issue : report.codes_and_pointers) {

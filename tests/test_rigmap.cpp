@@ -585,9 +585,8 @@ TEST_CASE("init-profile then the main command works on every shared rig and the 
         REQUIRE(reports);
         const test::ValidatorReport& before = (*reports)[0];
         const test::ValidatorReport& after = (*reports)[1];
-        INFO(before.raw);
-        REQUIRE(before.errors >= 0);
-        REQUIRE(after.errors >= 0);
+        test::require_validator_report(before);
+        test::require_validator_report(after);
         // The output adds no validator issue to those of its input (test_gltf.cpp's rule).
         const std::set<std::string> known(before.codes_and_pointers.begin(), before.codes_and_pointers.end());
         for (const std::string& issue : after.codes_and_pointers) {

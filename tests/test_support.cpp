@@ -172,6 +172,10 @@ std::optional<std::vector<ValidatorReport>> validate_gltf_files(const std::vecto
     return reports;
 }
 
+void require_validator_report(const ValidatorReport& report) {
+    if (report.errors < 0) FAIL("the glTF validator printed no report: " << report.raw);
+}
+
 std::optional<ValidatorReport> validate_gltf(const std::filesystem::path& file) {
     auto reports = validate_gltf_files({file});
     if (!reports) return std::nullopt;

@@ -101,6 +101,10 @@ std::optional<ValidatorReport> validate_gltf(const std::filesystem::path& file);
 // The same for many files in one validator process (node's start-up is most of a small file's time),
 // one report per file, in order. Empty when node or the npm package is missing.
 std::optional<std::vector<ValidatorReport>> validate_gltf_files(const std::vector<std::filesystem::path>& files);
+// Fails the test, with the validator's output, when a report is not one (errors -1). The output is
+// given only then: as an INFO it would be copied into every later assertion of the scope (megabytes
+// for a rig with many messages, which made a round-trip test 20x slower under the sanitizers).
+void require_validator_report(const ValidatorReport& report);
 
 // A minimal valid glTF (one node, one triangle) whose pieces tests can break; its one buffer has
 // byte_length bytes at buffer_uri.

@@ -186,6 +186,10 @@ struct TimedPhone {
     double start_s = 0.0;
     double end_s = 0.0;
 };
+// A silence phone at least this long is a pause: the phone lip sync closes the mouth on it, and the
+// transcript check counts the detected vowels inside it. Shorter silences are stop closures or gaps
+// between phones.
+constexpr double kPhonePauseS = 0.15;
 
 // What every later stage may read about the speech.
 struct SpeechAnalysis {

@@ -247,8 +247,6 @@ namespace {
 // pocketsphinx's phone models have three emitting states without skips: a phone lasts at least three
 // 10 ms frames, so a transcript with more phones than that fills cannot be this recording's.
 constexpr double kMinPhoneS = 0.03;
-// An aligned silence at least this long is a pause (the phone lip sync closes the mouth on it).
-constexpr double kPauseS = 0.15;
 // A detected vowel counts as inside a pause when its peak is this far inside it: the aligned phones
 // and the detected vowels come from different analyses, whose edges differ by a frame or two.
 constexpr double kPauseMarginS = 0.02;
@@ -294,7 +292,7 @@ std::string misaligned_transcript(const std::vector<TimedPhone>& aligned, const 
     std::size_t k = 0;
     for (const Vowel& v : analysis.vowels) {
         while (k < aligned.size() && aligned[k].end_s - kPauseMarginS <= v.peak_s) ++k;
-        if (k < aligned.size() && aligned[k].phone == "SIL" && aligned[k].end_s - aligned[k].start_s >= kPauseS &&
+        if (k < aligned.size() && aligned[k].phone == "SIL" && aligned[k].end_s - aligned[k].start_s >= kPhonePauseS &&
             aligned[k].start_s + kPauseMarginS <= v.peak_s)
             ++in_pauses;
     }

@@ -27,9 +27,9 @@ namespace promanim {
 
 namespace {
 
-// Silence at least this long inside speech is a pause: the mouth closes. Shorter silences are stop
-// closures or gaps between recognised phones and keep the neighbours' shapes.
-constexpr double kMinPauseS = 0.15;
+// Pauses are silences of at least kPhonePauseS (promanim/analysis.hpp); shorter ones keep the
+// neighbours' shapes.
+
 // A stop's burst follows its closure; the lips open this long before the phone's end (at most a
 // quarter of the phone).
 constexpr double kBurstS = 0.01;
@@ -99,7 +99,7 @@ LipSync schedule_lipsync_phones(const SpeechAnalysis& analysis, const LipSyncPar
     // The next vowel after each phone (its anticipation target), -1 when a pause or the end comes first.
     std::vector<int> next_vowel(phones.size(), -1);
     for (std::size_t i = phones.size(); i-- > 0;) {
-        const bool pause = phones[i].phone == "SIL" && phones[i].end_s - phones[i].start_s >= kMinPauseS;
+        const bool pause = phones[i].phone == "SIL" && phones[i].end_s - phones[i].start_s >= kPhonePauseS;
         if (i + 1 < phones.size() && !pause)
             next_vowel[i] = is_vowel_phone(phones[i + 1].phone) ? static_cast<int>(i + 1) : next_vowel[i + 1];
     }
@@ -116,7 +116,7 @@ LipSync schedule_lipsync_phones(const SpeechAnalysis& analysis, const LipSyncPar
         const double a = p.start_s, b = p.end_s, d = b - a, mid = 0.5 * (a + b);
         switch (kind_of(p.phone)) {
         case Kind::Silence:
-            if (d >= kMinPauseS) {
+            if (d >= kPhonePauseS) {
                 const double ramp = std::min(0.05, 0.25 * d);
                 knots.emplace_back(a + ramp, 0.0);
                 knots.emplace_back(b - ramp, 0.0);
@@ -127,7 +127,7 @@ LipSync schedule_lipsync_phones(const SpeechAnalysis& analysis, const LipSyncPar
             // A voiceless closure is often recognised as a short silence just before the stop: the lips
             // are shut through it too.
             double close = a;
-            if (i > 0 && phones[i - 1].phone == "SIL" && phones[i - 1].end_s - phones[i - 1].start_s < kMinPauseS)
+            if (i > 0 && phones[i - 1].phone == "SIL" && phones[i - 1].end_s - phones[i - 1].start_s < kPhonePauseS)
                 close = phones[i - 1].start_s;
             const double release = p.phone == "M" ? b : b - std::min(kBurstS, 0.25 * d);
             close = std::max(0.0, std::min(close, release - params.min_closure_ms / 1000.0));

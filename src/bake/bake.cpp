@@ -167,37 +167,6 @@ void drive(ChannelSet& channels, const Rig& rig, const ControllerList& list, std
 
 // ---- Clips ----
 
-struct ClipSampler {
-    // Value of a channel at clip time tau (clamped to the clip's keys).
-    static void sample(const ClipChannel& ch, double tau, float* out) {
-        const std::size_t n = ch.components;
-        if (ch.times.empty()) return;
-        auto it = std::upper_bound(ch.times.begin(), ch.times.end(), static_cast<float>(tau));
-        if (it == ch.times.begin()) {
-            std::copy_n(ch.values.begin(), n, out);
-            return;
-        }
-        const std::size_t k = static_cast<std::size_t>(it - ch.times.begin()) - 1;
-        if (k + 1 >= ch.times.size() || ch.step) {
-            std::copy_n(ch.values.begin() + static_cast<std::ptrdiff_t>(k * n), n, out);
-            return;
-        }
-        const double span = ch.times[k + 1] - ch.times[k];
-        const auto u = static_cast<float>(span > 0 ? (tau - ch.times[k]) / span : 0.0);
-        const float* a = &ch.values[k * n];
-        const float* b = &ch.values[(k + 1) * n];
-        if (ch.path == TrackPath::Rotation) {
-            const glm::quat q = glm::slerp(glm::quat(a[3], a[0], a[1], a[2]), glm::quat(b[3], b[0], b[1], b[2]), u);
-            out[0] = q.x;
-            out[1] = q.y;
-            out[2] = q.z;
-            out[3] = q.w;
-        } else {
-            for (std::size_t c = 0; c < n; ++c) out[c] = a[c] + (b[c] - a[c]) * u;
-        }
-    }
-};
-
 // Scales a rotation delta's angle (amplitude above 1 exaggerates the authored motion).
 glm::quat scale_rotation(const glm::quat& delta, double weight) {
     glm::quat d = delta.w < 0.0f ? -delta : delta;
@@ -248,7 +217,7 @@ void bake_base(ChannelSet& channels, const Rig& rig, const BaseLayer& base, cons
             const glm::quat rest_inverse = glm::inverse(node.rotation);
             for (std::int32_t f = 0; f < frames; ++f) {
                 float v[4];
-                ClipSampler::sample(ch, std::fmod(f / fps, clip.duration_s), v);
+                motion::sample_channel(ch, std::fmod(f / fps, clip.duration_s), v);
                 if (ch.path == TrackPath::Rotation)
                     channels.rotation(ch.node)[static_cast<std::size_t>(f)] = rest_inverse * glm::quat(v[3], v[0], v[1], v[2]);
                 else
@@ -368,7 +337,7 @@ void bake_clip_set(ChannelSet& channels, const Rig& rig, const std::vector<const
                                              e->blend_out_s > 0 ? smoothstep((e->end_s - t) / e->blend_out_s) : 1.0);
                 float v[4];
                 const double tau = (t - e->start_s) * e->speed;
-                ClipSampler::sample(ch, tau, v);
+                motion::sample_channel(ch, tau, v);
                 const double weight = e->weight * shape.weight_at(tau);
                 if (ch.path == TrackPath::Rotation) {
                     auto& r = dense(rot, ch.node, glm::quat(1, 0, 0, 0));

@@ -22,21 +22,14 @@ double smoothstep(double x) {
 }  // namespace
 
 std::vector<double> clip_turn_curve(const RigClip& clip, const Rig& rig, const std::set<int>& mask) {
-    // As the glTF sampler plays it: slerp between keys (held for STEP), clamped to the first and last.
     auto sample = [](const ClipChannel& ch, double t) {
-        auto it = std::upper_bound(ch.times.begin(), ch.times.end(), static_cast<float>(t));
-        const std::size_t k = it == ch.times.begin() ? 0 : static_cast<std::size_t>(it - ch.times.begin() - 1);
-        const float* a = &ch.values[k * 4];
-        const glm::quat qa(a[3], a[0], a[1], a[2]);
-        if (it == ch.times.begin() || ch.step || k + 1 >= ch.times.size() || (k + 2) * 4 > ch.values.size()) return qa;
-        const float* b = &ch.values[(k + 1) * 4];
-        const double span = ch.times[k + 1] - ch.times[k];
-        const auto u = static_cast<float>(span > 0 ? (t - ch.times[k]) / span : 0.0);
-        return glm::slerp(qa, glm::quat(b[3], b[0], b[1], b[2]), u);
+        float v[4] = {0.0f, 0.0f, 0.0f, 1.0f};  // identity; every channel here has keys
+        sample_channel(ch, t, v);
+        return glm::quat(v[3], v[0], v[1], v[2]);
     };
     std::map<int, const ClipChannel*> turning;  // node -> its rotation channel, within the mask
     for (const ClipChannel& ch : clip.channels)
-        if (ch.path == TrackPath::Rotation && !ch.times.empty() && ch.values.size() >= 4 &&
+        if (ch.path == TrackPath::Rotation && ch.components == 4 && !ch.times.empty() && ch.values.size() >= 4 * ch.times.size() &&
             (mask.empty() || mask.count(ch.node)))
             turning.emplace(ch.node, &ch);
     // Chains: from each turning joint with no turning descendant up to its highest turning ancestor;

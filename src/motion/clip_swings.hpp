@@ -6,12 +6,47 @@
 // both, so the swing the baker keeps is the one the scheduler placed.
 #pragma once
 
+#include <algorithm>
 #include <set>
 #include <vector>
+
+#include <glm/gtc/quaternion.hpp>
 
 #include "promanim/rig.hpp"
 
 namespace promanim::motion {
+
+// The value of a clip channel at clip time tau as the glTF sampler plays it: clamped to the first and
+// last keys, held for STEP, slerp between rotation keys and lerp between others. The baker plays
+// clips with it and clip_turn_curve measures them with it, so the swing measured is the swing baked.
+// Inline: it is the inner loop of baking a clip.
+inline void sample_channel(const ClipChannel& ch, double tau, float* out) {
+    const std::size_t n = ch.components;
+    if (ch.times.empty()) return;
+    auto it = std::upper_bound(ch.times.begin(), ch.times.end(), static_cast<float>(tau));
+    if (it == ch.times.begin()) {
+        std::copy_n(ch.values.begin(), n, out);
+        return;
+    }
+    const std::size_t k = static_cast<std::size_t>(it - ch.times.begin()) - 1;
+    if (k + 1 >= ch.times.size() || ch.step) {
+        std::copy_n(ch.values.begin() + static_cast<std::ptrdiff_t>(k * n), n, out);
+        return;
+    }
+    const double span = ch.times[k + 1] - ch.times[k];
+    const auto u = static_cast<float>(span > 0 ? (tau - ch.times[k]) / span : 0.0);
+    const float* a = &ch.values[k * n];
+    const float* b = &ch.values[(k + 1) * n];
+    if (ch.path == TrackPath::Rotation) {
+        const glm::quat q = glm::slerp(glm::quat(a[3], a[0], a[1], a[2]), glm::quat(b[3], b[0], b[1], b[2]), u);
+        out[0] = q.x;
+        out[1] = q.y;
+        out[2] = q.z;
+        out[3] = q.w;
+    } else {
+        for (std::size_t c = 0; c < n; ++c) out[c] = a[c] + (b[c] - a[c]) * u;
+    }
+}
 
 // The clip's turn at kTurnSamples + 1 evenly spaced times over its duration (sample i at
 // duration * i / kTurnSamples): per chain of turning joints within `mask` (empty = every rotation

@@ -36,6 +36,7 @@ endif()
 # plus the profile, the pipeline that chains them, and the command line.
 add_library(promanim_core STATIC
   common/error.cpp
+  common/parallel.cpp
   common/random.cpp
   common/temp_files.cpp
   common/test_hooks.cpp

@@ -699,3 +699,25 @@ TEST_CASE("per_locution_group: each group's features are z-scored against that g
     analysis::tag_prominence(file, p);
     for (std::size_t i = 0; i < vs.size(); ++i) CHECK(one[i].prominence_score == file[i].prominence_score);
 }
+
+TEST_CASE("the analysis is the same on one thread and on several", "[analysis]") {
+    // Four copies of the example (3.4 min, over 600 vowels): enough for the decimation and the per-vowel
+    // measures (at least 256 vowels a range) to be cut into ranges on every thread count below.
+    const Audio once = decode_audio(test::example_speech(), DecodeParams{});
+    Audio audio = once;
+    for (int copy = 1; copy < 4; ++copy) audio.samples.insert(audio.samples.end(), once.samples.begin(), once.samples.end());
+    const SpeechAnalysis one = analyse_speech(audio, AnalysisParams{}, 1);
+    REQUIRE(one.vowels.size() >= 512);
+    const std::string expected = export_tags(one, TagFormat::Json, "speech.wav");
+    for (unsigned threads : {2u, 3u, 8u}) {
+        INFO(threads << " threads");
+        const SpeechAnalysis many = analyse_speech(audio, AnalysisParams{}, threads);
+        CHECK(export_tags(many, TagFormat::Json, "speech.wav") == expected);
+        // What the tags leave out: the whole-file contours, to the bit.
+        CHECK(many.rms_db.values == one.rms_db.values);
+        CHECK(many.intensity_db.values == one.intensity_db.values);
+        CHECK(many.f0_hz.values == one.f0_hz.values);
+        CHECK(many.bands.low_db.values == one.bands.low_db.values);
+        CHECK(many.bands.high_db.values == one.bands.high_db.values);
+    }
+}

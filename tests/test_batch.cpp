@@ -2,13 +2,19 @@
 // and the review page: its vowel marks, and what the watchable page (--report-media) embeds.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <fstream>
+#include <functional>
+#include <mutex>
 #include <set>
+#include <stdexcept>
 
 #include <nlohmann/json.hpp>
 #include <zlib.h>
 
+#include "common/parallel.hpp"
 #include "promanim/audio.hpp"
 #include "promanim/batch.hpp"
 #include "promanim/error.hpp"
@@ -536,4 +542,55 @@ TEST_CASE("the watchable report page (--report-media) embeds the speech as Ogg V
     REQUIRE(test::run_promanim(watch).exit_code == 0);  // the side-car records the change: not up to date
     CHECK(embedded_model(test::read_text(dir / "batch" / "a.report.html")) ==
           test::read_text(dir / "batch" / "a.glb"));
+}
+
+TEST_CASE("run_ranges covers every item once in contiguous ranges, run_tasks runs every task", "[batch][threads]") {
+    for (unsigned threads : {1u, 2u, 3u, 7u}) {
+        for (std::size_t n : {std::size_t{0}, std::size_t{1}, std::size_t{5}, std::size_t{1000}}) {
+            INFO(threads << " threads, " << n << " items");
+            std::vector<int> hits(n, 0);
+            std::vector<std::pair<std::size_t, std::size_t>> ranges;
+            std::mutex m;
+            run_ranges(threads, n, 100, [&](std::size_t begin, std::size_t end) {
+                for (std::size_t i = begin; i < end; ++i) ++hits[i];
+                const std::lock_guard<std::mutex> lock(m);
+                ranges.emplace_back(begin, end);
+            });
+            CHECK(std::count(hits.begin(), hits.end(), 1) == static_cast<std::ptrdiff_t>(n));
+            // At most one range per thread, and none shorter than the minimum unless there is only one.
+            CHECK(ranges.size() <= threads);
+            if (n > 0) CHECK(ranges.size() == std::min<std::size_t>(threads, std::max<std::size_t>(1, n / 100)));
+            for (const auto& [begin, end] : ranges)
+                if (ranges.size() > 1) CHECK(end - begin >= 100);
+        }
+    }
+    std::atomic<int> ran{0};
+    std::vector<std::function<void()>> tasks;
+    for (int i = 0; i < 9; ++i) tasks.emplace_back([&ran] { ++ran; });
+    run_tasks(2, tasks);
+    CHECK(ran == 9);
+}
+
+TEST_CASE("run_tasks finishes every task and then rethrows the first failure in task order", "[batch][threads]") {
+    std::atomic<int> ran{0};
+    std::vector<std::function<void()>> tasks = {
+        [&] { ++ran; },
+        [&] { ++ran; throw std::runtime_error("task 1"); },
+        [&] { ++ran; throw std::runtime_error("task 2"); },
+        [&] { ++ran; },
+    };
+    for (unsigned threads : {1u, 2u, 4u}) {
+        ran = 0;
+        INFO(threads << " threads");
+        try {
+            run_tasks(threads, tasks);
+            FAIL("no exception");
+        } catch (const std::runtime_error& e) {
+            CHECK(std::string(e.what()) == "task 1");
+        }
+        CHECK(ran == 4);
+    }
+    CHECK(resolve_threads(3) == 3);
+    CHECK(resolve_threads(0) == available_cpus());
+    CHECK(available_cpus() >= 1);
 }

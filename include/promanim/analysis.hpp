@@ -244,7 +244,9 @@ const char* vowel_class(const Vowel& v);
 // the best values measured on the development corpus.
 AnalysisParams paper_analysis_params();
 
-SpeechAnalysis analyse_speech(const Audio& audio, const AnalysisParams& params);
+// The whole front end. `threads`: how many threads its stages may use (1 = this thread only); the
+// result is the same for every thread count.
+SpeechAnalysis analyse_speech(const Audio& audio, const AnalysisParams& params, unsigned threads = 1);
 
 enum class TagFormat { Json, Csv, TextGrid, Audacity };
 

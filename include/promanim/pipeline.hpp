@@ -41,7 +41,9 @@ struct RunRequest {
     bool report_media = false;  // the page embeds the audio and the written model to play (--report-media)
     std::optional<LipSyncSource> lipsync;               // replaces lipsync.source (--lipsync)
     std::optional<std::filesystem::path> transcript;    // what was said: the transcript lip sync (--transcript)
-    unsigned phone_threads = 0;                         // pocketsphinx decoders at once; 0 = every core
+    // Threads this run may use (--threads): the analysis stages and the pocketsphinx decoders; 0 = every
+    // CPU the process may run on. The output is the same for every count.
+    unsigned threads = 0;
     bool verbose = false;                               // pocketsphinx's own log on stderr
 };
 

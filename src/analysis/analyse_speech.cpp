@@ -8,8 +8,10 @@
 // formants and broadband energy read it around each vowel.
 #include <algorithm>
 #include <cmath>
+#include <span>
 
 #include "analysis/analysis_internal.hpp"
+#include "common/parallel.hpp"
 
 namespace promanim {
 
@@ -74,13 +76,14 @@ AnalysisParams paper_analysis_params() {
     return p;
 }
 
-SpeechAnalysis analyse_speech(const Audio& audio, const AnalysisParams& params) {
+SpeechAnalysis analyse_speech(const Audio& audio, const AnalysisParams& params, unsigned threads) {
     using namespace analysis;
+    threads = std::max(1u, threads);
     SpeechAnalysis out;
     out.duration_s = audio.duration_s();
     out.sample_rate_hz = audio.sample_rate_hz;
-    out.rms_db = rms_envelope_db(audio, params.envelope);
     if (audio.samples.empty() || audio.sample_rate_hz <= 0) {
+        out.rms_db = rms_envelope_db(audio, params.envelope);
         out.warnings.push_back("no audio samples: no vowels");
         return out;
     }
@@ -88,30 +91,43 @@ SpeechAnalysis analyse_speech(const Audio& audio, const AnalysisParams& params) 
     // ~8 kHz for the formants (F2 < 3 kHz), then ~4 kHz (3.5x the band's upper edge) for the vowel
     // band; the pitch tracker takes whichever of the two matches pitch.analysis_rate_hz (else its own).
     const int d1 = std::max(1, static_cast<int>(std::floor(rate / std::max(1000, params.formants.analysis_rate_hz))));
-    const std::vector<float> x1 = decimate(audio.samples, d1);
+    const std::vector<float> x1 = decimate(audio.samples, d1, threads);
     const double rate1 = rate / d1;
     // The vowel band needs about 3.5x its upper edge (decimation filter transition included).
     const double band_top = params.filter.high_hz + 0.5 * params.filter.smoothing_hz;
     const int d2 = std::max(1, static_cast<int>(std::floor(rate1 / (3.5 * band_top))));
     const double rate2 = rate1 / d2;
-    out.intensity_db = vowel_band_intensity(x1, d2, rate2, params);
+    // The four whole-file features read only the signals and write only their own contour, so they run
+    // side by side (docs/performance.md "Threads"), longest first: the pitch track is about as long as
+    // the other three together, so two threads finish in the time of the pitch track alone.
     PitchTrack pitch;
     const double want = std::max(1000, params.pitch.analysis_rate_hz);
-    if (want <= rate2 * 1.05) {  // a pitch rate near the vowel band's (not the default)
-        pitch = d2 > 1 ? track_pitch(decimate(x1, d2), rate2, params.pitch) : track_pitch(x1, rate2, params.pitch);
-    } else if (want <= rate1 * 1.05) {
-        const int dp = std::max(1, static_cast<int>(std::floor(rate1 / want)));
-        pitch = dp > 1 ? track_pitch(decimate(x1, dp), rate1 / dp, params.pitch) : track_pitch(x1, rate1, params.pitch);
-    } else {
-        const int dp = std::max(1, static_cast<int>(std::floor(rate / want)));
-        pitch = track_pitch(decimate(audio.samples, dp), rate / dp, params.pitch);
-    }
+    run_tasks(threads, {
+        [&] {
+            if (want <= rate2 * 1.05) {  // a pitch rate near the vowel band's (not the default)
+                pitch = d2 > 1 ? track_pitch(decimate(x1, d2), rate2, params.pitch) : track_pitch(x1, rate2, params.pitch);
+            } else if (want <= rate1 * 1.05) {
+                const int dp = std::max(1, static_cast<int>(std::floor(rate1 / want)));
+                pitch = dp > 1 ? track_pitch(decimate(x1, dp), rate1 / dp, params.pitch) : track_pitch(x1, rate1, params.pitch);
+            } else {
+                const int dp = std::max(1, static_cast<int>(std::floor(rate / want)));
+                pitch = track_pitch(decimate(audio.samples, dp), rate / dp, params.pitch);
+            }
+        },
+        [&] { out.bands = band_levels_db(x1, rate1, params.envelope.hop_ms / 1000.0, out.duration_s); },
+        [&] { out.intensity_db = vowel_band_intensity(x1, d2, rate2, params); },
+        [&] { out.rms_db = rms_envelope_db(audio, params.envelope); },
+    });
     out.vowels = detect_vowels(out.intensity_db, pitch, params.vowels);
     tag_vowels(out.vowels, out.intensity_db, pitch);
-    measure_broadband(out.vowels, x1, rate1);
-    measure_voice_quality(out.vowels, audio.samples, rate, pitch, params.voice);
-    measure_formants(out.vowels, x1, rate1, params.formants);
-    out.bands = band_levels_db(x1, rate1, out.rms_db.step_s, out.duration_s);
+    // Each vowel's own measures read the signals around it and write only that vowel.
+    constexpr std::size_t kMinVowelsPerThread = 256;
+    run_ranges(threads, out.vowels.size(), kMinVowelsPerThread, [&](std::size_t begin, std::size_t end) {
+        const std::span<Vowel> part(out.vowels.data() + begin, end - begin);
+        measure_broadband(part, x1, rate1);
+        measure_voice_quality(part, audio.samples, rate, pitch, params.voice);
+        measure_formants(part, x1, rate1, params.formants);
+    });
     tag_emotion(out.vowels);
     group_vowels(out, params.groups);  // first: prominence may normalise per locution group
     tag_prominence(out.vowels, params.prominence);

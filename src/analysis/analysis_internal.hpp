@@ -4,6 +4,7 @@
 #include <complex>
 #include <cstddef>
 #include <functional>
+#include <span>
 #include <vector>
 
 #include "promanim/analysis.hpp"
@@ -25,7 +26,7 @@ namespace promanim::analysis {
 
 // --- dsp.cpp: shared signal helpers
 // Low-pass (Hann-windowed sinc, cutoff 0.45 of the new rate) and keep every factor-th sample.
-std::vector<float> decimate(const std::vector<float>& x, int factor);
+std::vector<float> decimate(const std::vector<float>& x, int factor, unsigned threads = 1);
 // decimate() in pieces: run() computes outputs [o_begin, o_end) of decimating a signal of n samples,
 // bit-identical to the whole-file call, from x[i - x_base] = sample i, which must hold the samples
 // [o * factor - half, o * factor + half] within [0, n) of those outputs.
@@ -101,10 +102,10 @@ std::vector<Vowel> detect_vowels(const Contour& intensity_db, const PitchTrack& 
 void tag_vowels(std::vector<Vowel>& vowels, const Contour& intensity_db, const PitchTrack& pitch);
 // Vowel::broadband_db from the signal at `rate` (the ~8 kHz formant rate, so every input rate gives
 // the same band).
-void measure_broadband(std::vector<Vowel>& vowels, const std::vector<float>& x, double rate);
+void measure_broadband(std::span<Vowel> vowels, const std::vector<float>& x, double rate);
 
 // --- voice_quality.cpp: local jitter, local shimmer, HNR.
-void measure_voice_quality(std::vector<Vowel>& vowels, const std::vector<float>& x, double rate,
+void measure_voice_quality(std::span<Vowel> vowels, const std::vector<float>& x, double rate,
                            const PitchTrack& pitch, const VoiceQualityParams& p);
 
 // --- tag_emotion.cpp: activation and evaluation.
@@ -114,7 +115,7 @@ void tag_emotion(std::vector<Vowel>& vowels);
 void tag_prominence(std::vector<Vowel>& vowels, const ProminenceParams& p);
 
 // --- formants.cpp: F1/F2 by LPC at each vowel's peak (x at the pitch-analysis rate).
-void measure_formants(std::vector<Vowel>& vowels, const std::vector<float>& x, double rate, const FormantParams& p);
+void measure_formants(std::span<Vowel> vowels, const std::vector<float>& x, double rate, const FormantParams& p);
 // All complex roots of a[0] z^n + a[1] z^(n-1) + ... + a[n] (a[0] != 0), in no particular order.
 std::vector<std::complex<double>> polynomial_roots(const std::vector<double>& a);
 

@@ -9,6 +9,7 @@
 
 #include "analysis/analysis_internal.hpp"
 #include "analysis/lane_fft.hpp"
+#include "common/parallel.hpp"
 
 namespace promanim::analysis {
 
@@ -141,12 +142,16 @@ void Decimator::run(const float* x, std::ptrdiff_t x_base, std::ptrdiff_t n, std
     for (; o < o_end; ++o) out[o - o_begin] = edge_output(o);
 }
 
-std::vector<float> decimate(const std::vector<float>& x, int factor) {
+std::vector<float> decimate(const std::vector<float>& x, int factor, unsigned threads) {
     if (factor <= 1) return x;
     const Decimator d(factor);
     const auto n = static_cast<std::ptrdiff_t>(x.size());
     std::vector<float> out(static_cast<std::size_t>(d.outputs(n)));
-    d.run(x.data(), 0, n, 0, static_cast<std::ptrdiff_t>(out.size()), out.data());
+    // Output ranges on separate threads: run() gives the same bits wherever a range starts.
+    constexpr std::size_t kMinOutputsPerThread = 1 << 16;
+    run_ranges(threads, out.size(), kMinOutputsPerThread, [&](std::size_t begin, std::size_t end) {
+        d.run(x.data(), 0, n, static_cast<std::ptrdiff_t>(begin), static_cast<std::ptrdiff_t>(end), out.data() + begin);
+    });
     return out;
 }
 

@@ -214,7 +214,7 @@ double median_of(std::vector<double> v) {
 }
 }  // namespace
 
-void measure_formants(std::vector<Vowel>& vowels, const std::vector<float>& x, double rate, const FormantParams& p) {
+void measure_formants(std::span<Vowel> vowels, const std::vector<float>& x, double rate, const FormantParams& p) {
     if (!p.enabled || x.empty() || rate <= 0.0) return;
     // The Hann window once, not per frame (its cosines were a visible share of the stage).
     const auto half = static_cast<std::ptrdiff_t>(std::llround(0.5 * p.window_ms / 1000.0 * rate));

@@ -71,7 +71,7 @@ void tag_vowels(std::vector<Vowel>& vowels, const Contour& intensity, const Pitc
     }
 }
 
-void measure_broadband(std::vector<Vowel>& vowels, const std::vector<float>& x, double rate) {
+void measure_broadband(std::span<Vowel> vowels, const std::vector<float>& x, double rate) {
     const auto n = static_cast<std::ptrdiff_t>(x.size());
     for (auto& v : vowels) {
         const auto a = std::clamp<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(std::floor(v.onset_s * rate)), 0, n);

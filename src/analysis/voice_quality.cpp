@@ -12,7 +12,7 @@
 
 namespace promanim::analysis {
 
-void measure_voice_quality(std::vector<Vowel>& vowels, const std::vector<float>& x, double rate,
+void measure_voice_quality(std::span<Vowel> vowels, const std::vector<float>& x, double rate,
                            const PitchTrack& pitch, const VoiceQualityParams& p) {
     const auto n = static_cast<std::ptrdiff_t>(x.size());
     for (auto& v : vowels) {

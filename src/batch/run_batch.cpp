@@ -190,9 +190,9 @@ std::vector<JobResult> run_batch(const std::vector<BatchJob>& jobs, const BatchO
                 } else {
                     for (const auto& out : {std::optional(r.output), r.report_out})
                         if (out && !out->parent_path().empty()) std::filesystem::create_directories(out->parent_path(), ec);
-                    // Jobs already run on every core: each job's phone decoding keeps to one.
+                    // Jobs already run on every core: each job keeps to one thread.
                     RunRequest request = r;
-                    if (options.workers > 1 && request.phone_threads == 0) request.phone_threads = 1;
+                    if (options.workers > 1 && request.threads == 0) request.threads = 1;
                     result.report = run_pipeline(request);
                     if (options.write_sidecar) {
                         if (!hashes) hashes = hash_inputs(r, cache);

@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "cli/commands.hpp"
+#include "common/parallel.hpp"
 #include "promanim/analysis.hpp"
 #include "promanim/audio.hpp"
 #include "promanim/error.hpp"
@@ -23,6 +24,7 @@ struct AnalyzeOptions {
     std::vector<std::string> formats;
     LipSyncOptions lipsync;
     bool quiet = false, verbose = false;
+    unsigned threads = 0;
 };
 
 struct FormatInfo {
@@ -67,10 +69,11 @@ int analyze(const AnalyzeOptions& o) {
     const bool phones = profile.lipsync.source == LipSyncSource::Phonetic || profile.lipsync.source == LipSyncSource::Transcript;
     if (phones) find_phone_models();
     const Audio audio = decode_audio(audio_path, profile.decode);
-    SpeechAnalysis analysis = analyse_speech(audio, profile.analysis);
+    const unsigned threads = resolve_threads(o.threads);
+    SpeechAnalysis analysis = analyse_speech(audio, profile.analysis, threads);
     std::vector<std::string> phone_warnings;
     // The tags carry the phones (docs/analysis.md), so they are found whether or not Rhubarb's cues are asked for.
-    if (phones) analysis.phones = timed_phones(audio, analysis, profile.lipsync, transcript, {0, o.verbose}, phone_warnings);
+    if (phones) analysis.phones = timed_phones(audio, analysis, profile.lipsync, transcript, {threads, o.verbose}, phone_warnings);
     for (const auto& [path, format] : outputs)
         write_file_atomically(path, export_tags(analysis, format, audio_path.filename().string()));
     if (rhubarb) {
@@ -107,6 +110,7 @@ Command add_analyze_command(CLI::App& root) {
         ->check(CLI::IsMember({"json", "csv", "textgrid", "audacity", "rhubarb"}));
     app->add_option("--profile", o->profile, "profile whose decode.*, analysis.* and lipsync.* keys to use (default: defaults)");
     add_lipsync_options(*app, o->lipsync);
+    add_threads_option(*app, o->threads);
     app->add_flag("-q,--quiet", o->quiet, "print nothing but errors");
     app->add_flag("-v,--verbose", o->verbose, "also print pocketsphinx's log (phonetic and transcript lip sync)");
     return {app, [o] { return analyze(*o); }};

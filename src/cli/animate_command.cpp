@@ -60,6 +60,13 @@ void add_vrma_option(CLI::App& app, std::string& path) {
                    "avatar; the rig must be a VRM (0.x or 1.0), else exit 4. -o out.vrma writes only that");
 }
 
+void add_threads_option(CLI::App& app, unsigned& threads) {
+    app.add_option("--threads", threads,
+                   "threads for this run's analysis and phone decoding (default 0: every CPU this process may use; "
+                   "the output is the same for any number)")
+        ->check(CLI::Range(0u, 1024u));
+}
+
 OutputChoices output_choices(const OutputChoiceOptions& options) {
     OutputChoices choices;
     if (!options.animation_index.empty())
@@ -93,6 +100,7 @@ struct AnimateOptions {
     RigLimits rig_limits;
     OutputChoiceOptions choices;
     bool quiet = false, verbose = false, report_media = false;
+    unsigned threads = 0;
     LipSyncOptions lipsync;
     CLI::Option* fps_opt = nullptr;
     CLI::Option* seed_opt = nullptr;
@@ -132,6 +140,7 @@ int animate(const AnimateOptions& o) {
     request.lipsync = lipsync_choice(o.lipsync);
     if (!o.lipsync.transcript.empty()) request.transcript = o.lipsync.transcript;
     request.verbose = o.verbose && !o.quiet;
+    request.threads = o.threads;
 
     print_report(o.output, run_pipeline(request), o.quiet, o.verbose, o.vrma);
     return 0;
@@ -158,6 +167,7 @@ Command add_animate_command(CLI::App& root) {
     root.add_flag("--allow-links-outside-rig", o->rig_limits.allow_links_outside_folder,
                   "read buffers and images that symbolic links in the rig's folder lead outside it (refused by default)");
     add_lipsync_options(root, o->lipsync);
+    add_threads_option(root, o->threads);
     root.add_option("--tags-out", o->tags_out, "also write the analysis (vowel stress tags) as JSON");
     root.add_option("--schedule-out", o->schedule_out, "also write the schedule as JSON, to edit and re-bake with `promanim bake`");
     root.add_option("--report", o->report, "also write a self-contained HTML review page of the analysis and schedule");

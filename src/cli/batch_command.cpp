@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "common/parallel.hpp"
 #include "common/temp_files.hpp"
 #include "promanim/batch.hpp"
 #include "promanim/error.hpp"
@@ -35,16 +36,6 @@ struct BatchCliOptions {
     CLI::Option* seed_opt = nullptr;
     CLI::Option* fps_opt = nullptr;
 };
-
-// The CPUs this process may run on (taskset, a Slurm or container cpuset), else all cores.
-unsigned available_cpus() {
-    cpu_set_t set;
-    if (::sched_getaffinity(0, sizeof(set), &set) == 0) {
-        const int n = CPU_COUNT(&set);
-        if (n > 0) return static_cast<unsigned>(n);
-    }
-    return std::max(1u, std::thread::hardware_concurrency());
-}
 
 std::string clock_text(double seconds) {
     const long s = std::lround(std::max(0.0, seconds));

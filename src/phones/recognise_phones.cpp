@@ -12,6 +12,7 @@
 #include <mutex>
 #include <thread>
 
+#include "common/parallel.hpp"
 #include "phones/decoder.hpp"
 #include "promanim/error.hpp"
 #include "promanim/phones.hpp"
@@ -74,7 +75,7 @@ std::vector<TimedPhone> recognise_phones(const Audio& audio, const SpeechAnalysi
     const PhoneModels models = find_phone_models();
     const std::vector<std::int16_t> pcm = phones::to_16k_pcm(audio);
     const std::vector<std::pair<double, double>> spans = utterance_spans(analysis, kMinPauseS);
-    unsigned threads = options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
+    unsigned threads = resolve_threads(options.threads);
     threads = static_cast<unsigned>(std::min<std::size_t>(threads, spans.size()));
     const std::vector<std::string> args = allphone_args(models);
 

@@ -15,6 +15,7 @@
 #include "promanim/rig_map.hpp"
 #include "promanim/schedule.hpp"
 #include "promanim/vrma.hpp"
+#include "common/parallel.hpp"
 #include "common/test_hooks.hpp"
 #include "profile/json_reader.hpp"
 
@@ -257,14 +258,15 @@ RunReport run_pipeline(const RunRequest& request) {
     for (const std::string& w : audio.warnings) report.warnings.push_back(w);
     clock.lap("decode");
 
-    SpeechAnalysis analysis = analyse_speech(audio, profile.analysis);
+    const unsigned threads = resolve_threads(request.threads);
+    SpeechAnalysis analysis = analyse_speech(audio, profile.analysis, threads);
     report.vowels = analysis.vowels.size();
     for (const std::string& w : analysis.warnings) report.warnings.push_back(w);
     clock.lap("analyse");
 
     if (profile.lipsync.enabled && driven(profile.controllers.jaw)) {
         analysis.phones = timed_phones(audio, analysis, profile.lipsync, transcript,
-                                       {request.phone_threads, request.verbose}, report.warnings);
+                                       {threads, request.verbose}, report.warnings);
         clock.lap("phones");
     }
 

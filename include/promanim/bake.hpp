@@ -66,7 +66,8 @@ FaceCurves bake_face_curves(const Schedule& schedule, const Controllers& control
 
 // Removes keys that linear interpolation (slerp for rotations) reproduces within the tolerance of the
 // channel type, never dropping the first or last key or a local extremum of any component, so peaks
-// survive (the paper's section 5.4 asks for reduction "without missing signal peaks").
-ReduceStats reduce_keys(Tracks& tracks, const ReduceParams& params);
+// survive (the paper's section 5.4 asks for reduction "without missing signal peaks"). The tracks are
+// reduced on up to `threads` threads, each track on one; the result is the same for every count.
+ReduceStats reduce_keys(Tracks& tracks, const ReduceParams& params, unsigned threads = 1);
 
 }  // namespace promanim

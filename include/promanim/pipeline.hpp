@@ -58,6 +58,7 @@ struct BakeRequest {
     BufferStorage gltf_buffers = BufferStorage::Sidecar;
     OutputChoices choices;
     std::optional<std::filesystem::path> vrma_out;  // as RunRequest::vrma_out
+    unsigned threads = 0;                           // as RunRequest::threads (the key reduction)
 };
 
 struct RunReport {

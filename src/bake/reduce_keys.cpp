@@ -9,9 +9,11 @@
 // translation and scale, largest component difference for morph weights.
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 #include <glm/gtc/quaternion.hpp>
 
+#include "common/parallel.hpp"
 #include "promanim/bake.hpp"
 
 namespace promanim {
@@ -155,10 +157,10 @@ double tolerance_for(const Track& track, const ReduceParams& p) {
 
 }  // namespace
 
-ReduceStats reduce_keys(Tracks& tracks, const ReduceParams& params) {
-    ReduceStats stats;
-    for (Track& track : tracks.tracks) {
-        stats.keys_before += track.frames.size();
+ReduceStats reduce_keys(Tracks& tracks, const ReduceParams& params, unsigned threads) {
+    std::vector<std::function<void()>> jobs;
+    jobs.reserve(tracks.tracks.size());
+    for (Track& track : tracks.tracks) jobs.emplace_back([&track, &params] {
         const std::vector<std::size_t> kept = Reducer(track, tolerance_for(track, params)).keep();
         std::vector<std::int32_t> frames;
         std::vector<float> values;
@@ -171,8 +173,11 @@ ReduceStats reduce_keys(Tracks& tracks, const ReduceParams& params) {
         }
         track.frames = std::move(frames);
         track.values = std::move(values);
-        stats.keys_after += track.frames.size();
-    }
+    });
+    ReduceStats stats;
+    for (const Track& track : tracks.tracks) stats.keys_before += track.frames.size();
+    run_tasks(threads, jobs);
+    for (const Track& track : tracks.tracks) stats.keys_after += track.frames.size();
     return stats;
 }
 

@@ -62,7 +62,7 @@ void add_vrma_option(CLI::App& app, std::string& path) {
 
 void add_threads_option(CLI::App& app, unsigned& threads) {
     app.add_option("--threads", threads,
-                   "threads for this run's analysis and phone decoding (default 0: every CPU this process may use; "
+                   "threads for this run's analysis, phone decoding and key reduction (default 0: every CPU this process may use; "
                    "the output is the same for any number)")
         ->check(CLI::Range(0u, 1024u));
 }

@@ -12,6 +12,7 @@ struct BakeOptions {
     double fps = 0.0;
     OutputChoiceOptions choices;
     bool quiet = false, verbose = false, allow_links_outside_rig = false;
+    unsigned threads = 0;
     CLI::Option* fps_opt = nullptr;
 };
 
@@ -29,6 +30,7 @@ Command add_bake_command(CLI::App& root) {
     add_gltf_buffers_option(*app, o->buffers);
     add_output_choice_options(*app, o->choices);
     add_vrma_option(*app, o->vrma);
+    add_threads_option(*app, o->threads);
     app->add_flag("--allow-links-outside-rig", o->allow_links_outside_rig, "read buffers and images that symbolic links in the rig's folder lead outside it (refused by default)");
     app->add_flag("-q,--quiet", o->quiet, "print nothing but errors");
     app->add_flag("-v,--verbose", o->verbose, "print warnings, key counts and timings");
@@ -43,6 +45,7 @@ Command add_bake_command(CLI::App& root) {
                 request.choices = output_choices(o->choices);
                 request.rig_limits.allow_links_outside_folder = o->allow_links_outside_rig;
                 if (!o->vrma.empty()) request.vrma_out = o->vrma;
+                request.threads = o->threads;
                 print_report(o->output, run_bake(request), o->quiet, o->verbose, o->vrma);
                 return 0;
             }};

@@ -66,7 +66,7 @@ struct LipSyncOptions {
 void add_lipsync_options(CLI::App& app, LipSyncOptions& options);
 std::optional<LipSyncSource> lipsync_choice(const LipSyncOptions& options);
 
-// --threads N (animate, analyze): threads one run may use; 0, the default, is every CPU the process may
+// --threads N (animate, analyze, bake): threads one run may use; 0, the default, is every CPU the process may
 // run on (taskset and cpusets count). The output is the same for every N.
 void add_threads_option(CLI::App& app, unsigned& threads);
 

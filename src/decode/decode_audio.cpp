@@ -118,6 +118,10 @@ public:
     StreamResampler& operator=(const StreamResampler&) = delete;
 
     void push(const float* in, long n) { process(in, n, false); }
+    // Passthrough only: the caller appended n samples to the output itself (read straight into it,
+    // which saves a copy of the whole file).
+    void appended(long n) { total_in_ += n; }
+    bool passthrough() const { return passthrough_; }
 
     void finish() {
         if (!passthrough_) process(nullptr, 0, true);
@@ -320,9 +324,20 @@ Audio decode_audio(const std::filesystem::path& path, const DecodeParams& params
     }
     StreamResampler rs(info.samplerate, params.analysis_rate_hz, audio.samples);
 
+    // Mono at the analysis rate (the usual speech file): read straight into the samples, as far as the
+    // room reserved from the header goes (so a short last block never reallocates the whole file).
     sf_count_t frames_read = 0;
     for (;;) {
-        const sf_count_t got = sf_readf_float(snd.get(), block.data(), block_frames);
+        const auto room = static_cast<sf_count_t>(audio.samples.capacity() - audio.samples.size());
+        const sf_count_t in_place = channels == 1 && rs.passthrough() ? std::min(room, block_frames) : 0;
+        float* dst = block.data();
+        if (in_place > 0) {
+            audio.samples.resize(audio.samples.size() + static_cast<std::size_t>(in_place));
+            dst = audio.samples.data() + (audio.samples.size() - static_cast<std::size_t>(in_place));
+        }
+        const sf_count_t got = sf_readf_float(snd.get(), dst, in_place > 0 ? in_place : block_frames);
+        if (in_place > 0)
+            audio.samples.resize(audio.samples.size() - static_cast<std::size_t>(in_place - std::max<sf_count_t>(got, 0)));
         if (got <= 0) break;
         if (frames_read + got > max_frames)
             fail(path, "is longer than " + format_seconds(params.max_duration_s) + " (" +
@@ -330,14 +345,19 @@ Audio decode_audio(const std::filesystem::path& path, const DecodeParams& params
                            std::to_string(info.samplerate) + " Hz), " + limit_text);
         const auto n = static_cast<std::size_t>(got) * channels;
         for (std::size_t i = 0; i < n; ++i) {
-            if (!std::isfinite(block[i])) {
+            if (!std::isfinite(dst[i])) {
                 const auto frame = frames_read + static_cast<sf_count_t>(i / channels);
                 fail(path, std::string("sample frame ") + std::to_string(frame) + " (channel " +
                                std::to_string(i % channels) + ", at " +
                                format_seconds(static_cast<double>(frame) / rate) + ") is " +
-                               (std::isnan(block[i]) ? "NaN" : "infinite") +
+                               (std::isnan(dst[i]) ? "NaN" : "infinite") +
                                "; the file is corrupt, export it again from the source recording");
             }
+        }
+        if (in_place > 0) {
+            rs.appended(static_cast<long>(n));
+            frames_read += got;
+            continue;
         }
         block.resize(n);  // shrinking and regrowing never reallocates
         if (channels == 1) {
@@ -392,8 +412,8 @@ Audio decode_audio(const std::filesystem::path& path, const DecodeParams& params
     // (e.g. 1 frame at 192 kHz -> 16 kHz), so every later stage may assume samples is non-empty.
     if (audio.samples.empty()) audio.samples.push_back(0.0f);
     // Finite input can only overflow the filter when it is near FLT_MAX; say so rather than pass
-    // Inf on.
-    for (std::size_t i = 0; i < audio.samples.size(); ++i) {
+    // Inf on. (Samples that were not filtered were checked as they were read.)
+    for (std::size_t i = 0; !rs.passthrough() && i < audio.samples.size(); ++i) {
         if (!std::isfinite(audio.samples[i]))
             fail(path, "holds sample values so large (near the float maximum) that resampling "
                        "overflowed at " +

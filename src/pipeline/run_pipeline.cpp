@@ -164,7 +164,8 @@ Outputs plan_outputs(const std::filesystem::path& output, const std::optional<st
 
 // The stages after scheduling, shared by the main command and `bake`.
 void bake_and_write(const Schedule& schedule, const RigDocument& rig, const Scene& scene, const Outputs& outputs,
-                    BufferStorage buffers, const OutputChoices& choices, RunReport& report, StageClock& clock) {
+                    BufferStorage buffers, const OutputChoices& choices, unsigned threads, RunReport& report,
+                    StageClock& clock) {
     const Profile& profile = scene.profile;
     check_invariants(validate(schedule), "the schedule");
     report.blinks = schedule.blinks.size();
@@ -174,7 +175,7 @@ void bake_and_write(const Schedule& schedule, const RigDocument& rig, const Scen
     // The VRM animation is retargeted from every baked frame, not from the reduced keys.
     std::optional<Tracks> per_frame;
     if (outputs.vrma) per_frame = tracks;
-    const ReduceStats reduced = reduce_keys(tracks, profile.bake);
+    const ReduceStats reduced = reduce_keys(tracks, profile.bake, threads);
     check_invariants(validate(tracks), "the reduced tracks");
     report.keys_before = reduced.keys_before;
     report.keys_after = reduced.keys_after;
@@ -273,7 +274,7 @@ RunReport run_pipeline(const RunRequest& request) {
     const Schedule schedule = schedule_behaviour(analysis, scene.rig, scheduler_params(scene.profile), profile.animation.seed);
     clock.lap("schedule");
 
-    bake_and_write(schedule, rig, scene, outputs, request.gltf_buffers, request.choices, report, clock);
+    bake_and_write(schedule, rig, scene, outputs, request.gltf_buffers, request.choices, threads, report, clock);
     if (request.tags_out)
         write_file_atomically(*request.tags_out, export_tags(analysis, TagFormat::Json, request.audio.filename().string()));
     if (request.schedule_out) write_file_atomically(*request.schedule_out, schedule_to_json(schedule));
@@ -319,7 +320,8 @@ RunReport run_bake(const BakeRequest& request) {
             throw Error(ErrorKind::Profile, name + ": clip \"" + c.clip + "\" is not in rig " + request.rig.string());
     report.audio_s = schedule.duration_s;
     clock.lap("read");
-    bake_and_write(schedule, rig, scene, outputs, request.gltf_buffers, request.choices, report, clock);
+    bake_and_write(schedule, rig, scene, outputs, request.gltf_buffers, request.choices, resolve_threads(request.threads),
+                   report, clock);
     return report;
 }
 

@@ -5,16 +5,16 @@
 #   sox F -n stat
 #   promanim analyze F -o tags.json
 #   promanim F --rig rigs/pim.glb --profile profiles/pim.json -o out.glb     (the whole animate command)
-# each pinned to the same core (taskset -c CORE; the goals are for one core). Prints each command's
-# median wall time and the two ratios against sox: analyze <= 4x, animate <= 6x; and the same for the
-# CPU time (user + sys, GNU time), which on a machine shared with other jobs is the steadier figure
-# (a pinned process that waits for its core gains wall time, not CPU time).
+# each on every CPU the process may use (promanim's analysis runs on all of them, sox on one), or, with
+# CORE=N, each pinned to core N (taskset -c N: promanim then runs on one thread, like sox). Prints
+# each command's median wall time and the two ratios against sox: analyze <= 4x, animate <= 6x; and
+# the same for the CPU time (user + sys, GNU time): the work done, which threads do not reduce.
 # The input is cached in BENCH_DIR (kept when given), so a second run skips the synthesis.
-# usage: bench/bench_ratios.sh [--generate-only]   (env: RUNS=3, MINUTES=60, BENCH_DIR=tmp dir, BUILD=build, CORE=0,
+# usage: bench/bench_ratios.sh [--generate-only]   (env: RUNS=3, MINUTES=60, BENCH_DIR=tmp dir, BUILD=build, CORE=unset,
 #                                 PROMANIM=BUILD/src/promanim)
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-RUNS="${RUNS:-3}"; MINUTES="${MINUTES:-60}"; BUILD="${BUILD:-$repo/build}"; CORE="${CORE:-0}"
+RUNS="${RUNS:-3}"; MINUTES="${MINUTES:-60}"; BUILD="${BUILD:-$repo/build}"; CORE="${CORE:-}"
 PROMANIM="${PROMANIM:-$BUILD/src/promanim}"
 generate_only=0
 case "${1:-}" in
@@ -27,6 +27,9 @@ die() { echo "bench_ratios: $*" >&2; exit 1; }
 for tool in espeak-ng sox soxi taskset bc; do command -v "$tool" >/dev/null || die "$tool not found (scripts/setup.sh)"; done
 [[ "$RUNS" =~ ^[1-9][0-9]*$ ]] || die "RUNS must be a positive integer, got '$RUNS'"
 [[ "$MINUTES" =~ ^[1-9][0-9]*$ ]] || die "MINUTES must be whole minutes, got '$MINUTES'"
+[[ -z "$CORE" || "$CORE" =~ ^[0-9]+$ ]] || die "CORE must be a core number, got '$CORE'"
+pin=()
+[[ -n "$CORE" ]] && pin=(taskset -c "$CORE")
 (( generate_only )) || [[ -x "$PROMANIM" ]] || die "$PROMANIM not found; build first (scripts/build.sh)"
 dir="${BENCH_DIR:-$(mktemp -d)}"; mkdir -p "$dir"
 [ -n "${BENCH_DIR:-}" ] || trap 'rm -rf "$dir"' EXIT
@@ -53,14 +56,15 @@ fi
 (( generate_only )) && { echo "$in: $(soxi -D "$in") s"; exit 0; }
 
 median() { sort -g | awk '{ v[NR] = $1 } END { if (NR % 2) print v[(NR + 1) / 2]; else print (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
-timeit() {  # appends "wall cpu" of "$@" (pinned) to $dir/times_$1.txt; fails loudly if the command does
+timeit() {  # appends "wall cpu" of "$@" (pinned with CORE) to $dir/times_$1.txt; fails loudly if the command does
   local name=$1
   shift
-  /usr/bin/time -f '%e %U %S' -o "$dir/time.txt" taskset -c "$CORE" "$@" >/dev/null 2>"$dir/stderr.txt" ||
+  /usr/bin/time -f '%e %U %S' -o "$dir/time.txt" "${pin[@]}" "$@" >/dev/null 2>"$dir/stderr.txt" ||
     { cat "$dir/stderr.txt" >&2; die "failed: $*"; }
   awk '{ printf "%.3f %.3f\n", $1, $2 + $3 }' "$dir/time.txt" | tee -a "$dir/times_$name.txt"
 }
-echo "input: $in ($(soxi -D "$in") s, $(soxi -r "$in") Hz, $(soxi -c "$in") channel); $RUNS rounds, core $CORE, $(nproc) CPUs"
+where=$([[ -n "$CORE" ]] && echo "pinned to core $CORE" || echo "on all $(nproc) CPUs")
+echo "input: $in ($(soxi -D "$in") s, $(soxi -r "$in") Hz, $(soxi -c "$in") channel); $RUNS rounds, $where"
 rm -f "$dir"/times_*.txt
 for ((r = 1; r <= RUNS; r++)); do
   s=$(timeit sox sox "$in" -n stat)

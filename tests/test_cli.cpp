@@ -78,6 +78,8 @@ TEST_CASE("outputs are byte-identical for the same inputs and seed", "[cli]") {
     const std::string a = run("a.glb", {});
     CHECK(a == run("b.glb", {}));
     CHECK(a == run("c.glb", {"--seed", "1"}));  // the profile's seed is 1
+    CHECK(a == run("t1.glb", {"--threads", "1"}));
+    CHECK(a == run("t3.glb", {"--threads", "3"}));
     CHECK(a != run("d.glb", {"--seed", "2"}));  // blinks move
     CHECK(a != run("e.glb", {"--fps", "24"}));
 }

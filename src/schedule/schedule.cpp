@@ -12,12 +12,32 @@ namespace {
 // closure begins and starts again at its release, so open lips never fight shut ones.
 void merge_consonants(std::vector<MouthEvent>& mouth, const std::vector<MouthEvent>& consonants,
                       const SchedulerParams::Shows& shows) {
+    // A lip closure cuts the vowel shapes it falls in: one at or after a vowel's peak ends the vowel
+    // there, one whose release comes before the peak starts it there. The closures are applied to each
+    // vowel in their list order; only those within reach can change it, found by binary search (an hour
+    // of speech has thousands of each, and every pair was 0.12 s of the schedule).
     std::vector<const MouthEvent*> closures;
     for (const MouthEvent& e : consonants)
         if (e.shape == "PP") closures.push_back(&e);
+    std::vector<std::size_t> by_peak(closures.size()), by_release(closures.size());
+    for (std::size_t i = 0; i < closures.size(); ++i) by_peak[i] = by_release[i] = i;
+    std::stable_sort(by_peak.begin(), by_peak.end(), [&](std::size_t a, std::size_t b) { return closures[a]->peak_s < closures[b]->peak_s; });
+    std::stable_sort(by_release.begin(), by_release.end(), [&](std::size_t a, std::size_t b) { return closures[a]->release_s < closures[b]->release_s; });
+    std::vector<std::size_t> reach;
     std::vector<MouthEvent> vowels;
     for (MouthEvent v : mouth) {
-        for (const MouthEvent* k : closures) {
+        // Each cut keeps the end within max(end, peak + 10 ms) and the start within min(start,
+        // peak - 10 ms), so no closure outside these bounds can meet either condition, whatever the order.
+        const double end_bound = std::max(v.end_s, v.peak_s + 0.01), start_bound = std::min(v.start_s, v.peak_s - 0.01);
+        reach.clear();
+        auto p = std::lower_bound(by_peak.begin(), by_peak.end(), v.peak_s, [&](std::size_t i, double t) { return closures[i]->peak_s < t; });
+        for (; p != by_peak.end() && closures[*p]->peak_s < end_bound; ++p) reach.push_back(*p);
+        auto r = std::upper_bound(by_release.begin(), by_release.end(), start_bound, [&](double t, std::size_t i) { return t < closures[i]->release_s; });
+        for (; r != by_release.end() && closures[*r]->release_s <= v.peak_s; ++r) reach.push_back(*r);
+        std::sort(reach.begin(), reach.end());
+        reach.erase(std::unique(reach.begin(), reach.end()), reach.end());
+        for (const std::size_t i : reach) {
+            const MouthEvent* k = closures[i];
             if (k->peak_s >= v.peak_s && k->peak_s < v.end_s) v.end_s = std::max(k->peak_s, v.peak_s + 0.01);
             if (k->release_s <= v.peak_s && k->release_s > v.start_s) v.start_s = std::min(k->release_s, v.peak_s - 0.01);
         }

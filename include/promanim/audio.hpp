@@ -36,8 +36,9 @@ struct Audio {
 };
 
 // Throws Error(Audio) naming the file when it is missing, empty, truncated, not audio, has a rate
-// outside 8-192 kHz, holds NaN/Inf samples or is longer than params.max_duration_s.
-Audio decode_audio(const std::filesystem::path& path, const DecodeParams& params);
+// outside 8-192 kHz, holds NaN/Inf samples or is longer than params.max_duration_s. `threads`: how many
+// threads may commit the output's memory (the samples are the same for every count).
+Audio decode_audio(const std::filesystem::path& path, const DecodeParams& params, unsigned threads = 1);
 
 // Mixes interleaved frames to mono (mean of channels) and resamples with libsamplerate's fastest band-limited
 // sinc converter. Exposed for tests and for callers that already hold samples.

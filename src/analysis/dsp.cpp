@@ -146,7 +146,11 @@ std::vector<float> decimate(const std::vector<float>& x, int factor, unsigned th
     if (factor <= 1) return x;
     const Decimator d(factor);
     const auto n = static_cast<std::ptrdiff_t>(x.size());
-    std::vector<float> out(static_cast<std::size_t>(d.outputs(n)));
+    const auto m = static_cast<std::size_t>(d.outputs(n));
+    std::vector<float> out;
+    out.reserve(m);
+    populate_pages(out.data(), m * sizeof(float), threads);
+    out.resize(m);
     // Output ranges on separate threads: run() gives the same bits wherever a range starts.
     constexpr std::size_t kMinOutputsPerThread = 1 << 16;
     run_ranges(threads, out.size(), kMinOutputsPerThread, [&](std::size_t begin, std::size_t end) {

@@ -68,8 +68,8 @@ int analyze(const AnalyzeOptions& o) {
     const std::string transcript = o.lipsync.transcript.empty() ? std::string() : read_transcript(o.lipsync.transcript);
     const bool phones = profile.lipsync.source == LipSyncSource::Phonetic || profile.lipsync.source == LipSyncSource::Transcript;
     if (phones) find_phone_models();
-    const Audio audio = decode_audio(audio_path, profile.decode);
     const unsigned threads = resolve_threads(o.threads);
+    const Audio audio = decode_audio(audio_path, profile.decode, threads);
     SpeechAnalysis analysis = analyse_speech(audio, profile.analysis, threads);
     std::vector<std::string> phone_warnings;
     // The tags carry the phones (docs/analysis.md), so they are found whether or not Rhubarb's cues are asked for.

@@ -1,9 +1,12 @@
 #include "common/parallel.hpp"
 
 #include <sched.h>
+#include <sys/mman.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
+#include <cstdint>
 #include <exception>
 #include <thread>
 
@@ -47,6 +50,28 @@ void run_tasks(unsigned threads, const std::vector<std::function<void()>>& tasks
     for (std::thread& t : pool) t.join();
     for (const std::exception_ptr& e : errors)
         if (e) std::rethrow_exception(e);
+}
+
+void populate_pages(void* data, std::size_t bytes, unsigned threads) {
+#if defined(MADV_POPULATE_WRITE)
+    constexpr std::size_t kMinBytes = std::size_t{16} << 20;  // below, one thread's faults are cheap
+    constexpr std::uintptr_t kHugePage = std::uintptr_t{2} << 20;  // ranges meet at huge-page edges
+    if (data == nullptr || bytes < kMinBytes || threads < 2) return;
+    const auto page = static_cast<std::uintptr_t>(::sysconf(_SC_PAGESIZE));
+    const auto begin = (reinterpret_cast<std::uintptr_t>(data) + page - 1) / page * page;
+    const auto end = (reinterpret_cast<std::uintptr_t>(data) + bytes) / page * page;
+    if (end <= begin) return;
+    const std::uintptr_t base = begin / kHugePage * kHugePage;
+    const std::size_t huge_pages = (end - base + kHugePage - 1) / kHugePage;
+    run_ranges(threads, huge_pages, 4, [&](std::size_t first, std::size_t last) {
+        const std::uintptr_t a = std::max(begin, base + first * kHugePage);
+        const std::uintptr_t b = std::min(end, base + last * kHugePage);
+        // An error (EINVAL on an older kernel, ENOMEM) only means the pages fault in later as usual.
+        if (b > a) (void)::madvise(reinterpret_cast<void*>(a), b - a, MADV_POPULATE_WRITE);
+    });
+#else
+    (void)data, (void)bytes, (void)threads;
+#endif
 }
 
 void run_ranges(unsigned threads, std::size_t n, std::size_t min_range,

@@ -27,4 +27,11 @@ void run_tasks(unsigned threads, const std::vector<std::function<void()>>& tasks
 void run_ranges(unsigned threads, std::size_t n, std::size_t min_range,
                 const std::function<void(std::size_t begin, std::size_t end)>& body);
 
+// Commits the memory pages of [data, data + bytes) on `threads` threads at once. A whole-file array's
+// first write is mostly the kernel zeroing fresh pages (on the virtual machines measured here about
+// 1.5 ms per MB, more than half of decoding an hour of speech); spread over the cores, that part of the
+// wall time divides. Linux 5.14+ (MADV_POPULATE_WRITE); elsewhere, for small ranges and on one thread
+// it does nothing, and the pages are committed on first write as before. Contents are not touched.
+void populate_pages(void* data, std::size_t bytes, unsigned threads);
+
 }  // namespace promanim

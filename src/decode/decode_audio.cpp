@@ -15,6 +15,7 @@
 // pass band above anything promanim measures.
 
 #include "promanim/audio.hpp"
+#include "common/parallel.hpp"
 #include "promanim/error.hpp"
 
 #include <fcntl.h>
@@ -168,6 +169,16 @@ private:
     std::int64_t total_in_ = 0;
 };
 
+bool is_uncompressed(int subtype) {
+    switch (subtype) {
+    case SF_FORMAT_PCM_S8: case SF_FORMAT_PCM_U8: case SF_FORMAT_PCM_16: case SF_FORMAT_PCM_24:
+    case SF_FORMAT_PCM_32: case SF_FORMAT_FLOAT: case SF_FORMAT_DOUBLE:
+        return true;
+    default:
+        return false;
+    }
+}
+
 void check_rates(int from_hz, int to_hz) {
     if (from_hz <= 0 || to_hz <= 0 ||
         src_is_valid_ratio(static_cast<double>(to_hz) / from_hz) == 0)
@@ -213,7 +224,7 @@ std::vector<float> resample(const std::vector<float>& mono, int from_hz, int to_
     return out;
 }
 
-Audio decode_audio(const std::filesystem::path& path, const DecodeParams& params) {
+Audio decode_audio(const std::filesystem::path& path, const DecodeParams& params, unsigned threads) {
     if (params.analysis_rate_hz < kMinAnalysisRateHz || params.analysis_rate_hz > kMaxAnalysisRateHz)
         throw Error(ErrorKind::Internal, "decode_audio: analysis_rate_hz " +
                                              std::to_string(params.analysis_rate_hz) +
@@ -321,6 +332,11 @@ Audio decode_audio(const std::filesystem::path& path, const DecodeParams& params
                 std::llround(static_cast<double>(info.frames) * params.analysis_rate_hz / rate) + 1));
         } catch (const std::bad_alloc&) {
         }
+        // Uncompressed data: libsndfile's frame count is the data's own size, so the reserved room is
+        // what will be written, and its pages can be committed on every thread at once (the larger
+        // part of decoding an hour). A compressed stream's header could announce more than there is.
+        if (is_uncompressed(info.format & SF_FORMAT_SUBMASK))
+            populate_pages(audio.samples.data(), audio.samples.capacity() * sizeof(float), threads);
     }
     StreamResampler rs(info.samplerate, params.analysis_rate_hz, audio.samples);
 

@@ -254,12 +254,12 @@ RunReport run_pipeline(const RunRequest& request) {
     for (const std::string& w : unmet_behaviours(scene.profile, scene.rig)) report.warnings.push_back(w);
     clock.lap("read profile and rig");
 
-    const Audio audio = decode_audio(request.audio, profile.decode);
+    const unsigned threads = resolve_threads(request.threads);
+    const Audio audio = decode_audio(request.audio, profile.decode, threads);
     report.audio_s = audio.duration_s();
     for (const std::string& w : audio.warnings) report.warnings.push_back(w);
     clock.lap("decode");
 
-    const unsigned threads = resolve_threads(request.threads);
     SpeechAnalysis analysis = analyse_speech(audio, profile.analysis, threads);
     report.vowels = analysis.vowels.size();
     for (const std::string& w : analysis.warnings) report.warnings.push_back(w);

@@ -316,4 +316,10 @@ TEST_CASE("the executables' allocator puts large blocks on huge pages", "[cli][n
     INFO("AnonHugePages before " << before << " kB, after " << after << " kB; THP mode " << mode);
     CHECK(after - before >= 2048);  // at least one 2 MiB page (64 MiB would be 32)
     CHECK(block[4096] == 4096.0f);
+    // And in promanim itself the option is on when mimalloc starts (src/common/allocator.cpp sets it
+    // from the executable's preinit_array): set any later, the segments mimalloc set up first stayed on
+    // small pages and cost a third more page faults. mimalloc prints its options at start-up.
+    const auto started = test::run_program({"env", "MIMALLOC_VERBOSE=1", PROMANIM_EXE, "--version"});
+    REQUIRE(started.exit_code == 0);
+    CHECK_THAT(started.err, Catch::Contains("option 'large_os_pages': 1"));
 }

@@ -17,11 +17,16 @@
 #include <mimalloc.h>
 
 namespace {
-// mimalloc reads its options when it first needs them; static initialisation of the executable comes
-// before main and before any of the whole-file arrays.
-[[maybe_unused]] const bool large_os_pages = [] {
-    mi_option_enable(mi_option_large_os_pages);
-    return true;
-}();
+// The option has to be set before mimalloc initialises itself, which it does in its own library
+// constructor, before any of the executable's static initialisers run. Set there (as it was before),
+// the whole-file arrays still got huge pages, but the segments mimalloc had already set up stayed on
+// small pages and were decommitted and faulted in again as they were reused: 28 000 page faults on the
+// 60 min animate command against 9 900, and about 0.35 s more CPU time (user 1.61-1.71 s, sys
+// 0.31-0.63 s, against 1.50-1.56 s and 0.14-0.28 s, four interleaved runs; docs/performance.md). The
+// executable's preinit_array runs before every shared library's constructor, and mi_option_enable only
+// stores the value (no allocation, so it cannot start mimalloc's initialisation early).
+void enable_large_os_pages(int, char**, char**) { mi_option_enable(mi_option_large_os_pages); }
+[[maybe_unused]] __attribute__((section(".preinit_array"), used)) void (*const preinit_large_os_pages)(int, char**, char**) =
+    &enable_large_os_pages;
 }  // namespace
 #endif

@@ -2,7 +2,7 @@
 """Cross-validation of the acoustic lip sync's defaults on the dev corpus (issue 13).
 
 usage: scripts/cross_validate_lipsync.py EXE RIG PROFILE CORPUS_DIR [--folds K] [--extra DIR ...]
-                                         [--grid default|vowels|none] [--jobs N]
+                                         [--grid default|vowels|speaker|none] [--jobs N]
 
 Defaults tuned on the whole dev corpus scored much lower on a held-out set before, so the figures
 that matter are the held-out ones. The utterances are split into K folds (default 5): an utterance
@@ -47,6 +47,13 @@ GRIDS = {
     'vowels': {
         'lipsync.close_vowel_f1_hz': [300.0, 350.0, 400.0],
         'lipsync.open_vowel_f1_hz': [650.0, 700.0, 800.0],
+    },
+    # Issue 13's third round: the burst threshold of the new burst measure (high band over the energy
+    # below 1.3 kHz) and the speaker normalisation of vowel height (0 = the fixed F1 anchors).
+    'speaker': {
+        'lipsync.lingual_burst_db': [-6.0, -5.0, -4.0],
+        'lipsync.vowel_range_quantile': [0.0, 0.1, 0.2],
+        'lipsync.vowel_range_prior': [0.0, 8.0],
     },
     'none': {},
 }

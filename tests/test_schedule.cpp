@@ -176,6 +176,98 @@ TEST_CASE("an open vowel opens the jaw wider than a close one at the same loudne
     CHECK(flat.sample(s.vowels[1].peak_s) == Approx(flat.sample(s.vowels[0].peak_s)).margin(0.1));
 }
 
+TEST_CASE("vowel height is measured against the speaker's own vowels", "[schedule]") {
+    // A voice whose open vowels have F1 600 Hz and close ones 350 Hz (a low, compressed vowel space):
+    // against the fixed anchors (300 and 800 Hz) both sit in the middle of the range; against the
+    // speaker's own range the open vowels open fully and the close ones close_vowel_open of the way.
+    Audio a;
+    a.sample_rate_hz = kSynthRate;
+    const std::vector<float> gap(static_cast<std::size_t>(0.25 * kSynthRate), 0.0f);
+    append(a, gap, 0.0);
+    for (int k = 0; k < 4; ++k) {
+        append(a, vowel(600.0, 1200.0, 0.2), 0.0);
+        append(a, gap, 0.0);
+        append(a, vowel(350.0, 2200.0, 0.2), 0.0);
+        append(a, gap, 0.0);
+    }
+    const SpeechAnalysis s = analyse(a);
+    REQUIRE(s.vowels.size() == 8);
+    auto heights = [&](const LipSyncParams& p) {
+        const Contour jaw = schedule_jaw(s, p);
+        double open_sum = 0.0, close_sum = 0.0;
+        for (std::size_t k = 0; k < s.vowels.size(); ++k) (k % 2 == 0 ? open_sum : close_sum) += jaw.sample(s.vowels[k].peak_s);
+        return std::pair<double, double>{open_sum / 4.0, close_sum / 4.0};
+    };
+    LipSyncParams fixed, own;
+    fixed.vowel_range_quantile = 0.0;
+    own.vowel_range_prior = 0.0;  // the file's own range alone
+    const auto [open_own, close_own] = heights(own);
+    const auto [open_fixed, close_fixed] = heights(fixed);
+    const auto [open_default, close_default] = heights(LipSyncParams{});
+    INFO("own range: open " << open_own << " close " << close_own << "; fixed anchors: open " << open_fixed << " close "
+                            << close_fixed << "; default: open " << open_default << " close " << close_default);
+    CHECK(open_own > 0.85);
+    CHECK(open_own > open_fixed + 0.1);
+    CHECK(close_own < close_fixed);
+    CHECK(open_own - close_own > open_fixed - close_fixed + 0.15);
+    // The default weighs the file's eight vowels against eight at the fixed anchors: in between.
+    CHECK(open_default > open_fixed + 0.03);
+    CHECK(open_default < open_own - 0.03);
+    // Weighed against many vowels at the fixed anchors, the file's own range hardly moves them.
+    LipSyncParams prior;
+    prior.vowel_range_prior = 1000.0;
+    const auto [open_prior, close_prior] = heights(prior);
+    CHECK(open_prior == Approx(open_fixed).margin(0.03));
+    CHECK(close_prior == Approx(close_fixed).margin(0.03));
+}
+
+TEST_CASE("a nasal before a tongue stop keeps the lips apart and before a lip stop shuts them", "[schedule]") {
+    // /a/, a murmur whose spectrum alone reads as /m/ (250 Hz, nothing at 2-3 kHz), an alveolar murmur
+    // (2.2 kHz present), a 60 ms silent closure, a burst, /a/. Released into a high burst (/t/) the
+    // cluster is /nt/: the nasal is made where the stop is, and no lip closure is shown; released into
+    // a weak low burst (/p/) it is /mp/ and the lips shut.
+    const std::vector<float> labial_murmur = resonated(pulses(0.06), {{250.0, 100.0}, {250.0, 100.0}});
+    const std::vector<float> alveolar_murmur = resonated(pulses(0.03), {{250.0, 100.0}, {2200.0, 200.0}});
+    std::vector<float> high_burst = noise(0.015, 11);
+    for (int pass = 0; pass < 2; ++pass)
+        for (std::size_t i = high_burst.size() - 1; i > 0; --i) high_burst[i] -= high_burst[i - 1];
+    const std::vector<float> low_burst = resonated(noise(0.015, 12), {{300.0, 300.0}});
+    struct Case { const char* name; const std::vector<float>* burst; bool lips_shut; };
+    for (const Case c : {Case{"anta", &high_burst, false}, Case{"ampa", &low_burst, true}}) {
+        INFO(c.name);
+        Audio a;
+        a.sample_rate_hz = kSynthRate;
+        append(a, std::vector<float>(static_cast<std::size_t>(0.3 * kSynthRate), 0.0f), 0.0);
+        append(a, vowel(750.0, 1250.0, 0.25), 0.0);   // 0.30-0.55 s
+        append(a, labial_murmur, -6.0);                // 0.55-0.61 s
+        append(a, alveolar_murmur, -6.0);              // 0.61-0.64 s
+        append(a, std::vector<float>(static_cast<std::size_t>(0.06 * kSynthRate), 0.0f), 0.0);  // 0.64-0.70 s
+        append(a, *c.burst, -12.0);                     // 0.70-0.715 s
+        append(a, vowel(750.0, 1250.0, 0.25), 0.0);
+        append(a, std::vector<float>(static_cast<std::size_t>(0.3 * kSynthRate), 0.0f), 0.0);
+        const LipSync lips = schedule_lipsync(analyse(a), LipSyncParams{});
+        const bool pp_on_murmur = std::any_of(lips.consonants.begin(), lips.consonants.end(), [](const MouthEvent& e) {
+            return e.shape == "PP" && e.release_s > 0.56 && e.peak_s < 0.60;
+        });
+        CHECK(pp_on_murmur == c.lips_shut);
+        if (c.lips_shut) CHECK(closed_frames(lips.jaw_open, 0.55, 0.72, 0.05f) >= 2);
+        else CHECK(lowest(lips.jaw_open, 0.56, 0.60) >= 0.15f);
+    }
+}
+
+TEST_CASE("a bilabial murmur under steady noise still shuts the lips", "[schedule]") {
+    // /ama/ under white noise 20 dB below the vowels, over the whole file (so its floor is measured in
+    // the pauses): the noise fills the murmur's 2-3 kHz band, which must not make the /m/ an /n/.
+    const std::vector<float> murmur = resonated(pulses(0.09), {{250.0, 100.0}, {250.0, 100.0}});
+    Audio a = vcv(murmur, -6.0);
+    Random rng(21, "test-noise");
+    for (float& v : a.samples) v += static_cast<float>(0.01 * rng.uniform(-1.0, 1.0) * std::sqrt(3.0));
+    const LipSync lips = schedule_lipsync(analyse(a), LipSyncParams{});
+    CHECK(closed_frames(lips.jaw_open, 0.55, 0.64, 0.05f) >= 2);
+    CHECK(std::any_of(lips.consonants.begin(), lips.consonants.end(),
+                      [](const MouthEvent& e) { return e.shape == "PP" && e.release_s > 0.56 && e.peak_s < 0.64; }));
+}
+
 TEST_CASE("the jaw opens on sound and is exactly closed in silence", "[schedule]") {
     const Audio a = bursts(0.3, 0.5, 4);
     // The paper's amplitude jaw opens fully on a loud tone; the acoustic source hears a 200 Hz tone as a
@@ -783,16 +875,16 @@ TEST_CASE("lip sync on the dev corpus: regression pins of lipsync_score.py", "[s
     const auto line = r.out.substr(r.out.rfind('{'));
     const auto s = nlohmann::json::parse(line);
     WARN("lipsync_score.py (dev corpus): " << line);
-    const double regression_pin_closure = 0.78, regression_pin_open_in_closure = 0.14, regression_pin_chatter = 0.14,
-                 regression_pin_r = 0.64, regression_pin_vowel_open = 0.22;
-    // Measured with the defaults chosen by scripts/cross_validate_lipsync.py (before: 0.815, 0.123,
-    // 0.125, 0.656, 0.208, and 0.753, 0.132, 0.128, 0.649, 0.244 before that; the paper's amplitude
-    // jaw: 0.148, 0.595, 0.003, 0.516, 0.016).
-    CHECK(s["closure"].get<double>() >= regression_pin_closure);                  // measured 0.815
+    const double regression_pin_closure = 0.83, regression_pin_open_in_closure = 0.135, regression_pin_chatter = 0.14,
+                 regression_pin_r = 0.665, regression_pin_vowel_open = 0.25;
+    // Measured with the defaults chosen by scripts/cross_validate_lipsync.py (grid `speaker`; before:
+    // 0.815, 0.124, 0.120, 0.662, 0.235, and 0.815, 0.123, 0.125, 0.656, 0.208 before that; the
+    // paper's amplitude jaw: 0.148, 0.595, 0.003, 0.516, 0.016).
+    CHECK(s["closure"].get<double>() >= regression_pin_closure);                  // measured 0.852
     CHECK(s["open_in_closure"].get<double>() <= regression_pin_open_in_closure);  // measured 0.124
-    CHECK(s["chatter"].get<double>() <= regression_pin_chatter);                  // measured 0.120
-    CHECK(s["r"].get<double>() >= regression_pin_r);                              // measured 0.662
-    CHECK(s["vowel_open"].get<double>() >= regression_pin_vowel_open);            // measured 0.235
+    CHECK(s["chatter"].get<double>() <= regression_pin_chatter);                  // measured 0.123
+    CHECK(s["r"].get<double>() >= regression_pin_r);                              // measured 0.682
+    CHECK(s["vowel_open"].get<double>() >= regression_pin_vowel_open);            // measured 0.268
 }
 
 TEST_CASE("noise and a hum without speech keep the mouth shut", "[schedule]") {
@@ -966,8 +1058,8 @@ TEST_CASE("pauses of the dev corpus keep the mouth shut and noise under speech o
 // Other languages (issue 13: the acoustic source is language independent). French, German and
 // Spanish sentences are synthesised by libespeak-ng with the phone truth from its own phoneme events
 // (scripts/espeak_phone_truth.py) and scored by lipsync_score.py like the dev corpus, against the
-// issue's goals (closure >= 0.80, chatter <= 0.15). These three languages meet them; Italian (0.73)
-// and Russian (0.69) do not yet (docs/scheduler.md "Lip sync"; the script makes all six).
+// issue's goals (closure >= 0.80, chatter <= 0.15). These three languages meet them together;
+// Spanish (0.74) and Russian (0.73) alone do not yet (docs/scheduler.md "Lip sync"; the script makes all six).
 TEST_CASE("lip sync in other languages: espeak-ng speech with its phone truth", "[schedule][corpus]") {
     PROMANIM_REQUIRE_SHARED();
     PROMANIM_REQUIRE_TOOL("python3");
@@ -987,6 +1079,6 @@ TEST_CASE("lip sync in other languages: espeak-ng speech with its phone truth", 
     WARN("lipsync_score.py (espeak-ng fr, de, es): " << s.dump());
     CHECK(s["files"].get<int>() == 12);
     CHECK(s["closures"].get<int>() >= 40);
-    CHECK(s["closure"].get<double>() >= 0.80);  // the issue's goal; measured 0.815 (53 of 65)
+    CHECK(s["closure"].get<double>() >= 0.80);  // the issue's goal; measured 0.831 (54 of 65)
     CHECK(s["chatter"].get<double>() <= 0.15);  // the issue's limit; measured 0.067
 }

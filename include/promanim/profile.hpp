@@ -238,8 +238,8 @@ struct LipSyncParams {
     double labial_upper_db = -12.0;   // a murmur whose 2-3 kHz band is at most this over the first-formant band
                                       // is bilabial (/m/, /b/: lips shut), else alveolar (/n/); [-40, 20] dB
     double fricative_db = 0.0;        // high band over the first-formant band at or above this: frication; [-30, 40] dB
-    double lingual_burst_db = 9.0;    // a closure released into a burst whose high or 2-3 kHz band is at least this
-                                      // over its first-formant band is /t d k g/: no lip closure; [-40, 40] dB
+    double lingual_burst_db = -5.0;   // a closure released into a burst whose high band is at least this over its energy
+                                      // below 1.3 kHz (low and first-formant bands) is /t d k g/: no lip closure; [-40, 40] dB
     double sibilant_db = 12.0;        // frication at least this far over it is a sibilant (SS), weaker is FF; [-30, 60] dB
     double consonant_open = 0.25;     // openness of the jaw on frication and alveolar murmur (teeth apart); [0.15, 1]
     double min_closure_ms = 40.0;     // a closure is held at least this long, ending at its release; [10, 300] ms
@@ -248,6 +248,10 @@ struct LipSyncParams {
     double close_vowel_f1_hz = 300.0; // F1 of a close vowel (/i/, /u/), opened close_vowel_open; [150, 600] Hz
     double open_vowel_f1_hz = 800.0;  // F1 of an open vowel (/a/), opened fully; [close_vowel_f1_hz + 100, 1200] Hz
     double close_vowel_open = 0.3;    // jaw openness of a close vowel relative to an open one; [0.1, 1]
+    double vowel_range_quantile = 0.1;  // the speaker's own close and open vowels: the F1 of the vowels at this rank
+                                      // quantile from the bottom and from the top replace the two anchors; [0, 0.45], 0 = off
+    double vowel_range_prior = 8.0;   // the fixed anchors weigh as this many vowels against the file's (a file of a
+                                      // few vowels keeps about the fixed anchors); [0, 1000] vowels
     double noise_percentile = 0.02;   // each band's steady noise floor is its level at this quantile of the
                                       // file's frames, subtracted (in power) before consonants are read; [0, 0.5], 0 = off
     double noise_gate_db = 3.0;       // the jaw stays shut below the level noise floor (same quantile) plus this; [0, 40] dB

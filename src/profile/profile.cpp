@@ -428,8 +428,8 @@ std::vector<KeySpec> make_schema() {
     lips("fricative_db", &LipSyncParams::fricative_db, "dB", -30, 40,
          "a consonant whose high band (above 2.5 kHz) is at least this over its first-formant band is a fricative");
     lips("lingual_burst_db", &LipSyncParams::lingual_burst_db, "dB", -40, 40,
-         "a closure released into a burst whose high or 2-3 kHz band is at least this over its first-formant band was made "
-         "by the tongue (/t d k g/): the lips stay apart");
+         "a closure released into a burst whose high band (above 2.5 kHz) is at least this over its energy below 1.3 kHz (low "
+         "and first-formant bands together) was made by the tongue (/t d k g/): the lips stay apart");
     lips("sibilant_db", &LipSyncParams::sibilant_db, "dB", -30, 60,
          "frication whose high band is at least this over its first-formant band is a sibilant (viseme_SS), weaker is viseme_FF");
     lips("consonant_open", &LipSyncParams::consonant_open, "", 0.15, 1,
@@ -444,6 +444,13 @@ std::vector<KeySpec> make_schema() {
     lips("close_vowel_open", &LipSyncParams::close_vowel_open, "", 0.1, 1,
          "jaw openness of a close vowel relative to an open one (vowel height from F1, or the phone with the phonetic and "
          "transcript sources; 1 = off)");
+    lips("vowel_range_quantile", &LipSyncParams::vowel_range_quantile, "", 0, 0.45,
+         "speaker normalisation of vowel height (acoustic): the F1 of the file's detected vowels at this rank quantile from "
+         "the bottom and from the top are the speaker's close and open vowels and replace close_vowel_f1_hz and "
+         "open_vowel_f1_hz, each weighed against them by vowel_range_prior (0 = off: the fixed anchors)");
+    lips("vowel_range_prior", &LipSyncParams::vowel_range_prior, "vowels", 0, 1000,
+         "the fixed F1 anchors count as this many vowels against the file's own quantiles, so a file of a few vowels keeps "
+         "about the fixed anchors (acoustic)");
     lips("lip_consonant_open", &LipSyncParams::lip_consonant_open, "", 0, 0.5,
          "phonetic and transcript sources: jaw openness on /f v/ (lower lip to the teeth) and /w/ (rounded lips)");
     lips("transcript_vowel_ratio", &LipSyncParams::transcript_vowel_ratio, "", 1.1, 10,

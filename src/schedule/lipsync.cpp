@@ -2,8 +2,9 @@
 // with Maya's filterCurve; that keeps the mouth open through /m/, /b/, /p/ (a nasal or a voiced stop is
 // loud) and makes /i/ and /a/ look alike. The acoustic source (the default) keeps the paper's amplitude
 // jaw and adds, from the signal alone and so in any language (docs/scheduler.md "Lip sync"):
-//   1. vowel height: the jaw opens by the vowel's F1 (close vowels ~half as wide as open ones), held
-//      over each vowel and interpolated from one vowel to the next, so the jaw glides between heights;
+//   1. vowel height: the jaw opens by the vowel's F1 measured against this speaker's own close and open
+//      vowels (close vowels ~a third as wide as open ones), held over each vowel and interpolated from
+//      one vowel to the next, so the jaw glides between heights;
 //   2. consonants, frame by frame, from the band levels measured against the nearby vowel (the loudest
 //      frame within local_ms): a stop closure is a gap in the broadband level; a frame whose
 //      first-formant band has gone is a consonant, and its spectrum says which kind: high band =
@@ -14,7 +15,9 @@
 //      stop's burst, not around it), approached from close_ms before (anticipation) and opened within
 //      release_ms after. The jaw closes with the lips even when the murmur is loud; the PP shape presses
 //      the lips over the closed jaw, and FF/SS/nn shapes mark the other consonants. A closure released
-//      into a tongue burst (/t d k g/) keeps the lips apart and the jaw at consonant_open, silent or not.
+//      into a tongue burst (/t d k g/: high band over the energy below 1.3 kHz) keeps the lips apart and
+//      the jaw at consonant_open, silent or not, and so does a nasal run into such a closure (/nt/).
+//      A band no louder than its own noise floor is read as empty (noise under speech).
 // Steps of the amplitude jaw (both sources):
 //   a. level relative to the file's loud speech (95th percentile of the envelope), so a quiet
 //      recording opens the mouth as wide as a loud one, but never below an absolute silence floor;
@@ -55,6 +58,34 @@ std::vector<float> running_max(const std::vector<float>& x, std::size_t radius) 
     return out;
 }
 
+// The F1 of this speaker's close and of their open vowels (speaker normalisation, Gerstman's range
+// method made robust): the detected vowels' F1 at rank quantile vowel_range_quantile from the bottom
+// and from the top, each pulled towards the profile's fixed anchor as if vowel_range_prior more vowels
+// had that F1, so a file of a few vowels keeps about the fixed anchors. A female voice's F1 is 15-20 %
+// higher than a male's for the same vowel, and a language's vowel space is its own: fixed anchors
+// left most of one speaker's vowels in the middle of the range (dev corpus: the F1 of open and close
+// vowels tells them apart with an AUC of 0.94, but their fixed-anchor heights differed by 0.36 of 0.7).
+std::pair<double, double> vowel_range(const std::vector<Vowel>& vowels, const LipSyncParams& p) {
+    double close_f1 = p.close_vowel_f1_hz, open_f1 = p.open_vowel_f1_hz;
+    if (p.vowel_range_quantile <= 0.0) return {close_f1, open_f1};
+    std::vector<float> f1;
+    for (const Vowel& v : vowels)
+        if (v.f1_hz) f1.push_back(static_cast<float>(*v.f1_hz));
+    if (f1.empty()) return {close_f1, open_f1};
+    // The two quantiles symmetric in rank (the k-th lowest and the k-th highest F1), so two vowels
+    // are the close and the open one, not the close one twice.
+    std::sort(f1.begin(), f1.end());
+    const auto rank = static_cast<std::size_t>(std::floor(p.vowel_range_quantile * static_cast<double>(f1.size() - 1)));
+    const double n = static_cast<double>(f1.size()), k = p.vowel_range_prior;
+    close_f1 = (n * f1[rank] + k * close_f1) / (n + k);
+    open_f1 = (n * f1[f1.size() - 1 - rank] + k * open_f1) / (n + k);
+    // At least 100 Hz apart, as the profile requires of the fixed anchors: a file whose vowels all have
+    // about one F1 is not stretched over the whole range.
+    const double centre = 0.5 * (close_f1 + open_f1);
+    if (open_f1 - close_f1 < 100.0) close_f1 = centre - 50.0, open_f1 = centre + 50.0;
+    return {close_f1, open_f1};
+}
+
 // Jaw height of each frame from the vowels' F1: over each vowel close_vowel_open (F1 at or below
 // close_vowel_f1_hz) .. 1 (at or above open_vowel_f1_hz), linear from one vowel's offset to the next's
 // onset; vowels without a measured F1 count as open (the paper's jaw).
@@ -64,11 +95,12 @@ std::vector<float> vowel_height(const SpeechAnalysis& analysis, const LipSyncPar
     // Each vowel holds its height from onset to offset, and the jaw glides from one vowel's height to the
     // next over the consonants between them: knots at the vowel peaks alone gave every frame of a close
     // vowel between two open ones the open vowels' height (dev corpus vowel_open 0.208 -> 0.235).
+    const auto [close_f1, open_f1] = vowel_range(analysis.vowels, p);
     std::vector<std::pair<double, double>> knots;  // (time, height)
     for (const Vowel& v : analysis.vowels) {
         double h = 1.0;
         if (v.f1_hz) {
-            const double u = std::clamp((*v.f1_hz - p.close_vowel_f1_hz) / (p.open_vowel_f1_hz - p.close_vowel_f1_hz), 0.0, 1.0);
+            const double u = std::clamp((*v.f1_hz - close_f1) / (open_f1 - close_f1), 0.0, 1.0);
             h = p.close_vowel_open + (1.0 - p.close_vowel_open) * u;
         }
         // Vowels do not overlap; should one start before the previous knot, its peak alone keeps the
@@ -178,6 +210,14 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
                                       ? percentile(analysis.rms_db.values, params.noise_percentile) + params.noise_gate_db
                                       : -1e9;
     std::vector<float> open = amplitude_open(level, params, noise_floor_db);
+    // The 2-3 kHz and high bands' own noise floors (raw level at noise_percentile) plus noise_gate_db:
+    // below them the band is noise, not speech.
+    const double upper_noise_db = params.noise_percentile > 0.0
+                                      ? percentile(bands.upper_db.values, params.noise_percentile) + params.noise_gate_db
+                                      : -1e9;
+    const double high_noise_db = params.noise_percentile > 0.0
+                                     ? percentile(bands.high_db.values, params.noise_percentile) + params.noise_gate_db
+                                     : -1e9;
 
     // Speech has vowels (voiced, found by the analysis): sound farther than vowel_reach_ms from every
     // vowel is noise, breath or a hum, and keeps the mouth shut. A noise-only file has no vowels at all.
@@ -191,7 +231,6 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
             if (v == vowels.size() || vowels[v].onset_s - reach > t) open[i] = 0.0f;
         }
     }
-    const std::vector<float> height = vowel_height(analysis, params, jaw, n);
     const auto radius = static_cast<std::size_t>(std::llround(params.local_ms / 1000.0 / jaw.step_s));
     const std::vector<float> level_near = running_max(level, radius);
     const std::vector<float> mid_near = running_max(bv.mid, radius);
@@ -222,9 +261,17 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
         if (!gap && mid_near[i] - mid < params.consonant_db) continue;  // a vowel or an approximant
         const double high = bv.high[i] - mid, low = bv.low[i] - mid, upper = bv.upper[i] - mid;
         // Frication first: a burst's aspiration is quiet too, but the lips are open by then.
-        if (high >= params.fricative_db) kind[i] = high >= params.sibilant_db ? Frame::Sibilant : Frame::Labiodental;
+        // A band no louder than its own noise floor says nothing of the mouth: noise under speech
+        // fills the empty bands of a murmur, and the high band at the noise level is not frication.
+        if (high >= params.fricative_db && bands.high_db.values[i] >= high_noise_db)
+            kind[i] = high >= params.sibilant_db ? Frame::Sibilant : Frame::Labiodental;
         else if (gap) kind[i] = Frame::Closed;
-        else if (low + balance_near[i] >= params.murmur_db) kind[i] = upper <= params.labial_upper_db ? Frame::Closed : Frame::Alveolar;
+        else if (low + balance_near[i] >= params.murmur_db) {
+            // Likewise a 2-3 kHz band at its noise floor says nothing of the place: noise under speech
+            // filled it and made every /m/ of the 10 and 20 dB SNR copies an /n/.
+            const bool upper_in_noise = bands.upper_db.values[i] < upper_noise_db;
+            kind[i] = upper <= params.labial_upper_db || upper_in_noise ? Frame::Closed : Frame::Alveolar;
+        }
     }
     // Silence inside speech no longer than local_ms is a stop closure too (a voiceless closure falls
     // under the gate in a quiet file); a longer one is a pause, whose mouth the gate closes anyway.
@@ -236,11 +283,15 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
             for (std::size_t k = i; k < j; ++k) kind[k] = Frame::Closed;
         i = j;
     }
+    const std::vector<float> height = vowel_height(analysis, params, jaw, n);
     // Step 3: runs of closed frames (one open frame inside a run does not split it) become closures.
     const double min_closure = params.min_closure_ms / 1000.0;
-    // Frames of a tongue stop's closure: silent, yet the jaw is not shut (teeth near, lips apart).
-    std::vector<char> lingual_stop(n, 0);
-    std::vector<std::pair<double, double>> closures;  // (close, release) in seconds
+    struct Run {
+        std::size_t first, end;  // frames [first, end)
+        double release;
+        bool lingual, silent;
+    };
+    std::vector<Run> runs;
     for (std::size_t i = 0; i < n;) {
         if (kind[i] != Frame::Closed) { ++i; continue; }
         std::size_t j = i + 1;
@@ -249,36 +300,59 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
         // the band levels' 20 ms) was still closed, so the burst is most likely half a hop after
         // frame j's time, not at it.
         const double release = jaw.time_at(j) + 0.5 * jaw.step_s;
-        // A stop released with a burst that is loud in the high bands was made by the tongue (/t d k
-        // g/: alveolar and velar bursts are compact or high, a bilabial burst is weak and flat): the
-        // teeth come together, the lips stay apart.
+        // A stop released with a burst that is loud in the high band was made by the tongue (/t d k g/:
+        // alveolar and velar bursts are compact or high, a bilabial burst is weak with a falling
+        // spectrum): the teeth come together, the lips stay apart. The burst's high band is measured
+        // against all its energy below 1.3 kHz (low and first-formant bands together): against the
+        // first-formant band alone, a voice bar or a voiced burst that is strong at the bottom and
+        // nothing at 700-1300 Hz looked high-heavy (dev corpus, closure runs released into a burst:
+        // AUC of bilabial against other 0.72 -> 0.76; six other languages 0.71 -> 0.76).
         // The burst is what follows the release before the vowel: the search stops at the first frame
         // whose first-formant band is back (the vowel, or a nasal's vowel with no burst at all).
         double burst = -1e9;
         for (std::size_t k = j; k < std::min(n, j + 3); ++k) {
             if (vowel_core[k] || mid_near[k] - bv.mid[k] < params.consonant_db) break;
-            burst = std::max<double>(burst, std::max(bv.high[k], bv.upper[k]) - bv.mid[k]);
+            const double below = 10.0 * std::log10(std::pow(10.0, bv.low[k] / 10.0) + std::pow(10.0, bv.mid[k] / 10.0));
+            burst = std::max(burst, static_cast<double>(bv.high[k]) - below);
         }
-        if (burst >= params.lingual_burst_db) {
-            for (std::size_t k = i; k < j; ++k) {
+        // A frame below the gate inside the run is a whole window of silence.
+        bool silent = false;
+        for (std::size_t k = i; k < j && !silent; ++k) silent = open[k] <= 0.0f;
+        runs.push_back({i, j, release, burst >= params.lingual_burst_db, silent});
+        i = j;
+    }
+    // A nasal before a stop is made at the stop's place (/nt nd ŋk mp/: nasal place assimilation, in
+    // English and most languages): a murmur or closure that runs into a tongue stop's closure with no
+    // vowel between is that stop's nasal, and the lips stay apart through both (dev corpus: the /n/ of
+    // "and to", read as /m/ by its band spectrum).
+    for (std::size_t r = runs.size(); r-- > 1;) {
+        Run& a = runs[r - 1];
+        const Run& b = runs[r];
+        if (a.lingual || !b.lingual || b.first - a.end > radius) continue;
+        bool vowel_between = false;
+        for (std::size_t k = a.end; k < b.first && !vowel_between; ++k) vowel_between = kind[k] == Frame::Open && open[k] > 0.0f;
+        a.lingual = !vowel_between;
+    }
+    // Frames of a tongue stop's closure: silent, yet the jaw is not shut (teeth near, lips apart).
+    std::vector<char> lingual_stop(n, 0);
+    std::vector<std::pair<double, double>> closures;  // (close, release) in seconds
+    for (const Run& run : runs) {
+        if (run.lingual) {
+            for (std::size_t k = run.first; k < run.end; ++k) {
                 kind[k] = Frame::Alveolar;
                 lingual_stop[k] = 1;
             }
-            i = j;
             continue;
         }
         // Too short to be a closure a viewer sees, unless it is held to the minimum: a stop closure or
         // murmur of one frame is noise; two frames (20 ms) is the shortest /b/ in running speech.
-        // A frame below the gate inside the run is a whole window of silence: the closure is real
-        // even when the run is one frame (eSpeak's and careful speakers' voiceless stops).
-        bool silent = false;
-        for (std::size_t k = i; k < j && !silent; ++k) silent = open[k] <= 0.0f;
-        if (j - i >= 2 || silent) {
-            const double close = std::max(0.0, std::min(jaw.time_at(i), release - min_closure));
-            if (!closures.empty() && close <= closures.back().second) closures.back().second = release;
-            else closures.emplace_back(close, release);
+        // A silent frame makes the closure real even when the run is one frame (eSpeak's and careful
+        // speakers' voiceless stops).
+        if (run.end - run.first >= 2 || run.silent) {
+            const double close = std::max(0.0, std::min(jaw.time_at(run.first), run.release - min_closure));
+            if (!closures.empty() && close <= closures.back().second) closures.back().second = run.release;
+            else closures.emplace_back(close, run.release);
         }
-        i = j;
     }
     // Vowel height scales the amplitude jaw; frication and alveolar murmur bring the teeth near together.
     // Outside the lip closures the lips part in speech: no speech frame is shut by the height scaling.

@@ -109,6 +109,28 @@ TEST_CASE("Phone lip sync: bilabials shut the jaw, vowels open it by height, /h/
     CHECK(jaw(0.54) <= jaw(0.4));
 }
 
+TEST_CASE("Phone lip sync: a consonant holds the teeth together over its middle, not only at its midpoint", "[phones]") {
+    // "asa": a 120 ms /s/ between two open vowels. Its middle half (0.43-0.49 s) is held at
+    // consonant_open before smoothing, so after the 25 ms Gaussian it stays low across that stretch;
+    // a single knot at the midpoint gave only a dip there, half way to the vowels 30 ms off it.
+    SpeechAnalysis a;
+    a.duration_s = 1.0;
+    a.rms_db.start_s = 0.0;
+    a.rms_db.step_s = 0.01;
+    a.rms_db.values.assign(100, -20.0f);
+    a.phones = {{"SIL", 0.0, 0.2}, {"AA", 0.2, 0.4}, {"S", 0.4, 0.52}, {"AA", 0.52, 0.72}, {"SIL", 0.72, 1.0}};
+    LipSyncParams params;
+    params.source = LipSyncSource::Phonetic;
+    const LipSync lips = schedule_lipsync(a, params);
+    auto jaw = [&](double t) { return lips.jaw_open.values[static_cast<std::size_t>(std::lround(t / 0.01))]; };
+    INFO("jaw at 0.43 " << jaw(0.43) << ", 0.46 " << jaw(0.46) << ", 0.49 " << jaw(0.49) << ", 0.3 " << jaw(0.3));
+    CHECK(jaw(0.3) > 0.8f);
+    // Measured 0.32 at 0.43 and 0.49 s, 0.25 at 0.46 s (one midpoint knot: 0.46 and 0.36).
+    for (double t : {0.43, 0.49}) CHECK(jaw(t) < 0.4f);
+    CHECK(jaw(0.46) < 0.3f);
+    CHECK(jaw(0.46) >= 0.15f);  // teeth together, lips apart: never shut
+}
+
 TEST_CASE("Profile lipsync.source takes phonetic and transcript, --transcript wins and conflicts are usage errors", "[phones]") {
     CHECK(parse_profile(R"({"version": 1, "lipsync": {"source": "phonetic"}})", "p.json").lipsync.source == LipSyncSource::Phonetic);
     CHECK(resolve_lipsync_source(LipSyncSource::Acoustic, LipSyncSource::Phonetic, false) == LipSyncSource::Phonetic);

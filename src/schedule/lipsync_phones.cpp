@@ -12,6 +12,7 @@
 //   - vowels open the jaw by height (open 1, mid half way, close close_vowel_open), diphthongs glide to
 //     their second element, and rounded vowels round the lips from the start of the consonants before
 //     them (anticipatory rounding);
+//   - every phone holds its target over its middle half (consonants as vowels do);
 //   - silence of min_pause_s or more closes the mouth; shorter silences inside speech (stop closures,
 //     recognition gaps) are bridged.
 // The targets are joined linearly, smoothed with the same zero-phase Gaussian as the acoustic jaw, and
@@ -113,7 +114,15 @@ LipSync schedule_lipsync_phones(const SpeechAnalysis& analysis, const LipSyncPar
     const double duration = analysis.duration_s;
     for (std::size_t i = 0; i < phones.size(); ++i) {
         const TimedPhone& p = phones[i];
-        const double a = p.start_s, b = p.end_s, d = b - a, mid = 0.5 * (a + b);
+        const double a = p.start_s, b = p.end_s, d = b - a;
+        // A consonant holds its target over its middle half, as a vowel does: the constriction lasts the
+        // phone (a fricative's frication, a nasal's murmur), and the smoothing makes the transitions. One
+        // knot at its midpoint left the jaw half way to the vowels at both its edges (transcript r on the
+        // dev corpus 0.698 -> 0.716).
+        auto hold = [&](double value) {
+            knots.emplace_back(a + 0.25 * d, value);
+            knots.emplace_back(b - 0.25 * d, value);
+        };
         switch (kind_of(p.phone)) {
         case Kind::Silence:
             if (d >= kPhonePauseS) {
@@ -123,7 +132,7 @@ LipSync schedule_lipsync_phones(const SpeechAnalysis& analysis, const LipSyncPar
             }
             break;
         case Kind::Bilabial: {
-            knots.emplace_back(mid, 0.0);
+            hold(0.0);
             // A voiceless closure is often recognised as a short silence just before the stop: the lips
             // are shut through it too.
             double close = a;
@@ -136,26 +145,26 @@ LipSync schedule_lipsync_phones(const SpeechAnalysis& analysis, const LipSyncPar
             break;
         }
         case Kind::Labiodental:
-            knots.emplace_back(mid, params.lip_consonant_open);
+            hold(params.lip_consonant_open);
             out.consonants.push_back(shape_event("FF", a - params.release_ms / 1000.0, a, std::max(b, a + kMinShapeS),
                                                  b + params.release_ms / 1000.0, duration));
             break;
         case Kind::Rounded:
-            knots.emplace_back(mid, params.lip_consonant_open);
+            hold(params.lip_consonant_open);
             out.consonants.push_back(shape_event("U", a - params.close_ms / 1000.0, a, std::max(b, a + kMinShapeS),
                                                  b + params.release_ms / 1000.0, duration));
             break;
         case Kind::Sibilant:
         case Kind::Alveolar:
-            knots.emplace_back(mid, params.consonant_open);
+            hold(params.consonant_open);
             out.consonants.push_back(shape_event(kind_of(p.phone) == Kind::Sibilant ? "SS" : "nn", a - params.release_ms / 1000.0,
                                                  a, std::max(b, a + kMinShapeS), b + params.release_ms / 1000.0, duration));
             break;
         case Kind::Back:
-            knots.emplace_back(mid, std::max(params.consonant_open, 0.5 * (params.consonant_open + anticipated(i))));
+            hold(std::max(params.consonant_open, 0.5 * (params.consonant_open + anticipated(i))));
             break;
         case Kind::Breath:
-            knots.emplace_back(mid, std::max(params.consonant_open, anticipated(i)));
+            hold(std::max(params.consonant_open, anticipated(i)));
             break;
         case Kind::Vowel: {
             const VowelShape v = vowel_shape(p.phone, params);

@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # Configures and builds promanim in build/ (Release with debug info). Extra arguments go to cmake.
 #   PROMANIM_BUILD_DIR=build-asan scripts/build.sh -DPROMANIM_SANITIZE=ON
+#   PROMANIM_BUILD_TARGETS="promanim promanim_tests" scripts/build.sh    only those targets (default: all)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build_dir="${PROMANIM_BUILD_DIR:-build}"
+targets=()
+[[ -z "${PROMANIM_BUILD_TARGETS:-}" ]] || targets=(--target ${PROMANIM_BUILD_TARGETS})
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@" >/dev/null
-cmake --build "$build_dir" -j "$(nproc)"
+cmake --build "$build_dir" -j "$(nproc)" "${targets[@]}"

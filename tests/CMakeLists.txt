@@ -1,12 +1,53 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 
+# Catch2's implementation as Debian compiled it (libCatch2WithMain.a, one object), with its main renamed
+# promanim_catch2_main so test_main.cpp's main can run the session and then report skips (Catch2 2.13
+# has none). Compiling the implementation in test_main.cpp (CATCH_CONFIG_RUNNER) took about 14 CPU
+# seconds in each of scripts/test.sh's two builds.
+set(PROMANIM_CATCH2_LIBRARY ${CMAKE_CURRENT_BINARY_DIR}/libpromanim_catch2.a)
+add_custom_command(OUTPUT ${PROMANIM_CATCH2_LIBRARY}
+  COMMAND ${CMAKE_OBJCOPY} --redefine-sym main=promanim_catch2_main $<TARGET_FILE:Catch2::Catch2WithMain>
+          ${PROMANIM_CATCH2_LIBRARY}
+  DEPENDS $<TARGET_FILE:Catch2::Catch2WithMain>
+  COMMENT "Catch2's compiled implementation with its main renamed"
+  VERBATIM)
+add_custom_target(promanim_catch2_library DEPENDS ${PROMANIM_CATCH2_LIBRARY})
+
+# The test code itself is not where the suite spends its time (promanim_core and the promanim it
+# spawns keep the project's flags): -O1 with line tables builds it in about 60 % of the CPU time of
+# -O2 -g, and Catch2's expression templates are most of what it compiles.
+set(PROMANIM_TEST_CODE_FLAGS "$<$<NOT:$<CONFIG:Debug>>:-O1;-g1>")
+
+# Settings of every test runner's code: include folders, flags, where the project's files and
+# executables are. Under the sanitizers the sanitizers check promanim (promanim_core, the promanim
+# processes the tests start), which stays instrumented; the test code itself is compiled without
+# them, which halves the sanitizer build's compile time for it (instrumented Catch2 assertions were
+# 285 of its 809 CPU seconds). The runner still links the sanitizer runtimes, so in-process calls into
+# promanim_core are checked as before. Tests that must know the build they are in read
+# PROMANIM_SANITIZER_BUILD, not __SANITIZE_ADDRESS__.
+function(promanim_test_code target)
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_options(${target} PRIVATE ${PROMANIM_WARNINGS} ${PROMANIM_TEST_CODE_FLAGS})
+  if(PROMANIM_SANITIZE)
+    target_compile_options(${target} PRIVATE -fno-sanitize=all)
+    target_compile_definitions(${target} PRIVATE PROMANIM_SANITIZER_BUILD=1)
+  endif()
+  target_compile_definitions(${target} PRIVATE
+    PROMANIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    PROMANIM_EXE="$<TARGET_FILE:promanim>"
+    PROMANIM_MAKE_RIG_EXE="$<TARGET_FILE:promanim-make-rig>")
+endfunction()
+
+# The runner (main, the skip listener) and the helpers every test file uses, shared by both runners.
+add_library(promanim_test_runner OBJECT test_main.cpp test_support.cpp)
+promanim_test_code(promanim_test_runner)
+target_link_libraries(promanim_test_runner PUBLIC promanim_core Catch2::Catch2 nlohmann_json::nlohmann_json)
+
 # One test file per stage, one runner for them all. Tests find the project's files through
 # PROMANIM_SOURCE_DIR and the executable through PROMANIM_EXE; ../shared (third-party rigs, corpus)
 # is optional and tests that need it skip when it is absent.
 add_executable(promanim_tests
-  test_main.cpp
-  test_support.cpp
   test_decode.cpp
   test_analysis.cpp
   test_profile.cpp
@@ -20,41 +61,36 @@ add_executable(promanim_tests
   test_bad_input.cpp
   motion_figures.cpp
 )
-target_include_directories(promanim_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+promanim_test_code(promanim_tests)
 # Unity build (PROMANIM_UNITY_BUILD): the stage test files in three translation units of about equal
-# compile time, so both cores stay busy; test_main.cpp, which instantiates Catch2's runner, on its own.
+# compile time, so both cores stay busy.
 if(PROMANIM_UNITY_BUILD)
   set_target_properties(promanim_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
-  set_source_files_properties(test_support.cpp test_decode.cpp test_analysis.cpp test_profile.cpp test_schedule.cpp
+  set_source_files_properties(test_decode.cpp test_analysis.cpp test_profile.cpp test_schedule.cpp
                               PROPERTIES UNITY_GROUP tests_signal)
   set_source_files_properties(test_bake.cpp test_gltf.cpp test_rigmap.cpp motion_figures.cpp
                               PROPERTIES UNITY_GROUP tests_rig)
   set_source_files_properties(test_cli.cpp test_batch.cpp test_phones.cpp test_bad_input.cpp
                               PROPERTIES UNITY_GROUP tests_command)
 endif()
-# The test code itself is not where the suite spends its time (promanim_core and the promanim it
-# spawns keep the project's flags): -O1 with line tables builds it in about 60 % of the CPU time of
-# -O2 -g, and Catch2's expression templates are most of what it compiles.
-set(PROMANIM_TEST_CODE_FLAGS "$<$<NOT:$<CONFIG:Debug>>:-O1;-g1>")
-target_compile_options(promanim_tests PRIVATE ${PROMANIM_WARNINGS} ${PROMANIM_TEST_CODE_FLAGS})
-if(PROMANIM_SANITIZE)
-  # The sanitizers check promanim (promanim_core, the promanim processes the tests start), which stays
-  # instrumented; the test code itself is compiled without them, which halves the sanitizer build's
-  # compile time for it (instrumented Catch2 assertions were 285 of its 809 CPU seconds). The runner
-  # still links the sanitizer runtimes, so in-process calls into promanim_core are checked as before.
-  # Tests that must know the build they are in read PROMANIM_SANITIZER_BUILD, not __SANITIZE_ADDRESS__.
-  target_compile_options(promanim_tests PRIVATE -fno-sanitize=all)
-  target_compile_definitions(promanim_tests PRIVATE PROMANIM_SANITIZER_BUILD=1)
-endif()
-target_compile_definitions(promanim_tests PRIVATE
-  PROMANIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  PROMANIM_EXE="$<TARGET_FILE:promanim>"
-  PROMANIM_MAKE_RIG_EXE="$<TARGET_FILE:promanim-make-rig>")
 # meshoptimizer: test_gltf.cpp encodes compressed animations to check the reader decodes them (linked
 # only, as in src/: the header needs none of the target's definitions).
-target_link_libraries(promanim_tests PRIVATE promanim_allocator promanim_core Catch2::Catch2 nlohmann_json::nlohmann_json Eigen3::Eigen ZLIB::ZLIB
+target_link_libraries(promanim_tests PRIVATE promanim_test_runner ${PROMANIM_CATCH2_LIBRARY} promanim_allocator
+  promanim_core Catch2::Catch2 nlohmann_json::nlohmann_json Eigen3::Eigen ZLIB::ZLIB
   $<LINK_ONLY:meshoptimizer::meshoptimizer>)
-add_dependencies(promanim_tests promanim promanim-make-rig)
+add_dependencies(promanim_tests promanim_catch2_library promanim promanim-make-rig)
+
+# The cases tagged [normal-build] measure the normal build itself (its allocator, its memory over 10
+# hours of audio), which the sanitizers' allocator and shadow memory would make meaningless: their own
+# small runner, in the normal build only. scripts/test.sh builds just it and promanim in build/ (the
+# clients need only promanim), instead of the whole suite, which it runs under the sanitizers.
+if(NOT PROMANIM_SANITIZE)
+  add_executable(promanim_normal_build_tests test_normal_build.cpp)
+  promanim_test_code(promanim_normal_build_tests)
+  target_link_libraries(promanim_normal_build_tests PRIVATE promanim_test_runner ${PROMANIM_CATCH2_LIBRARY}
+    promanim_allocator promanim_core Catch2::Catch2)
+  add_dependencies(promanim_normal_build_tests promanim_catch2_library promanim)
+endif()
 
 # The motion figures of one output, for scripts/motion_figures.sh (the same code the [rigmap] motion
 # test asserts on). A tool of the normal build: the sanitizer build does not compile it.
@@ -73,19 +109,15 @@ set(PROMANIM_TEST_PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 if(PROMANIM_SANITIZE)
   list(APPEND PROMANIM_TEST_PROPERTIES ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
 endif()
-# Test cases tagged [normal-build] measure the normal build itself (its allocator, its memory bound
-# over 10 hours of audio), which the sanitizers' allocator and shadow memory would make meaningless:
-# they are registered in the normal build only, with the label normal_build, so scripts/test.sh can run
-# them there beside the client tests while the rest of the suite runs under the sanitizers.
+# Every case of promanim_tests, in both builds; the [normal-build] runner's in the normal build, with
+# the label normal_build, so scripts/test.sh can run them there beside the client tests.
 catch_discover_tests(promanim_tests
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-  TEST_SPEC "~[normal-build]"
   EXTRA_ARGS --warn NoTests
   PROPERTIES ${PROMANIM_TEST_PROPERTIES})
 if(NOT PROMANIM_SANITIZE)
-  catch_discover_tests(promanim_tests
+  catch_discover_tests(promanim_normal_build_tests
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-    TEST_SPEC "[normal-build]"
     EXTRA_ARGS --warn NoTests
     PROPERTIES ${PROMANIM_TEST_PROPERTIES} LABELS normal_build)
 endif()

@@ -11,7 +11,6 @@
 #include <signal.h>
 #include <spawn.h>
 #include <sys/mount.h>
-#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -118,14 +117,6 @@ std::vector<float> tone(double seconds, int rate, double amplitude = 0.3) {
     return s;
 }
 
-// A 16 kHz 16-bit mono WAV of `seconds` of silence whose data is a hole in a sparse file: hours of
-// audio cost nothing on disk and nothing to write.
-void write_sparse_silence(const fs::path& path, double seconds) {
-    const auto bytes = static_cast<std::uint32_t>(seconds * 16000) * 2u;
-    write_bytes(path, wav_header(1, 16, 16000, bytes));
-    fs::resize_file(path, 44 + static_cast<std::uintmax_t>(bytes));
-}
-
 
 // 36 bytes: a triangle of floats (0,0,0) (1,0,0) (0,1,0), base64.
 const std::string kTriangleUri =
@@ -177,7 +168,7 @@ TEST_CASE("bad audio inputs are refused or accepted as documented", "[bad-input]
     // The duration cap is read from the header: a 13-hour file is refused at once by the default
     // 12-hour cap, without reading it; a lower cap from the command line works the same way. (10 hours
     // are accepted: scripts/long_audio.sh 10 measures their time and memory, too slow for the suite.)
-    write_sparse_silence(dir / "thirteen_hours.wav", 13 * 3600.0);
+    test::write_sparse_silence_wav(dir / "thirteen_hours.wav", 13 * 3600.0);
     const auto t0 = std::chrono::steady_clock::now();
     refuse("13-hour audio over the default 12-hour cap", dir / "thirteen_hours.wav", 3,
            {"46800.000 s long", "over the limit of 43200.000 s", "--max-audio-seconds"});
@@ -239,30 +230,6 @@ TEST_CASE("bad audio inputs are refused or accepted as documented", "[bad-input]
             FAIL("sox cannot write MP3 here: scripts/setup.sh installs libsox-fmt-all");
         }
     }
-}
-
-TEST_CASE("10-hour audio is accepted with bounded memory", "[bad-input][long][normal-build]") {
-#if defined(PROMANIM_SANITIZER_BUILD)
-    // ASan's shadow memory and redzones make RSS meaningless and the run several times slower; the
-    // normal build checks this row ([normal-build]: the sanitizer build does not register it).
-    PROMANIM_SKIP(test::Absent::environment, "AddressSanitizer build", "the 10-hour row runs in the normal build only");
-#else
-    test::TempDir dir("tenhours");
-    write_sparse_silence(dir / "ten_hours.wav", 10 * 3600.0);
-    const test::CommandResult r = test::run_promanim(args_for(dir / "ten_hours.wav", kRig, kProfile, dir / "ten.glb"));
-    INFO("stderr: " << r.err);
-    CHECK(r.exit_code == 0);
-    CHECK(fs::exists(dir / "ten.glb"));
-    // This process's only child was that run (Catch2 runs each case in its own process under CTest),
-    // so the children's peak RSS is its peak. The bound, 0.45 GiB per hour of audio, is what
-    // docs/security.md promises (measured: 3.5 GB for these 10 h, about 0.35 GB per hour); memory is
-    // linear in duration, never in the input's rate or channel count, and the duration cap bounds it.
-    rusage usage{};
-    REQUIRE(::getrusage(RUSAGE_CHILDREN, &usage) == 0);
-    const double peak_gib = static_cast<double>(usage.ru_maxrss) / (1024.0 * 1024.0);  // ru_maxrss is in KiB
-    INFO("peak RSS " << peak_gib << " GiB");
-    CHECK(peak_gib < 0.45 * 10);
-#endif
 }
 
 TEST_CASE("bad rigs are refused by the command with exit code 4", "[bad-input]") {

@@ -281,37 +281,3 @@ TEST_CASE("the animate, bake and batch commands put the baked animation first an
     REQUIRE(batch_last.size() == rig_clips + 1);
     CHECK(batch_last.back() == "promanim");
 }
-
-namespace {
-// AnonHugePages of this process, kB (/proc/self/smaps_rollup), or -1 when the kernel does not say.
-long anon_huge_pages_kb() {
-    std::ifstream in("/proc/self/smaps_rollup");
-    std::string line;
-    while (std::getline(in, line))
-        if (line.rfind("AnonHugePages:", 0) == 0) return std::stol(line.substr(14));
-    return -1;
-}
-}  // namespace
-
-// The executables (promanim, this test runner) link promanim_allocator: mimalloc with its large-OS-page
-// option, which src/common/allocator.cpp turns on before main (docs/performance.md: without huge pages
-// the whole command takes ~1.6x the CPU time here). A block the size of a few minutes' samples must come
-// back at least partly on transparent huge pages.
-TEST_CASE("the executables' allocator puts large blocks on huge pages", "[cli][normal-build]") {
-#if defined(PROMANIM_SANITIZER_BUILD)
-    PROMANIM_SKIP(test::Absent::environment, "sanitizer build", "the sanitizers' allocator replaces mimalloc");
-#endif
-    std::ifstream mode_file("/sys/kernel/mm/transparent_hugepage/enabled");
-    std::string mode;
-    std::getline(mode_file, mode);
-    if (mode.find("[never]") != std::string::npos || mode.empty())
-        PROMANIM_SKIP(test::Absent::environment, "transparent huge pages", "disabled by the kernel (" + mode + ")");
-    const long before = anon_huge_pages_kb();
-    if (before < 0) PROMANIM_SKIP(test::Absent::environment, "/proc/self/smaps_rollup", "no AnonHugePages figure");
-    std::vector<float> block(std::size_t{16} << 20, 0.0f);  // 64 MiB
-    for (std::size_t i = 0; i < block.size(); i += 1024) block[i] = static_cast<float>(i);  // every page touched
-    const long after = anon_huge_pages_kb();
-    INFO("AnonHugePages before " << before << " kB, after " << after << " kB; THP mode " << mode);
-    CHECK(after - before >= 2048);  // at least one 2 MiB page (64 MiB would be 32)
-    CHECK(block[4096] == 4096.0f);
-}

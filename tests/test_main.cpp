@@ -2,7 +2,11 @@
 // Catch2 2.13 lacks: a test case can report itself *skipped*. A skipped test case exits with
 // test::skip_exit_code, which tests/CMakeLists.txt gives CTest as SKIP_RETURN_CODE, so a missing tool
 // or missing ../shared shows as "Skipped" in ctest, never as "Passed".
-#define CATCH_CONFIG_RUNNER
+//
+// Catch2's implementation is not compiled here: it comes compiled from Debian's catch2 package
+// (libCatch2WithMain.a), whose main, renamed promanim_catch2_main by tests/CMakeLists.txt, runs the
+// session; the main below runs it and then reports the skips. Compiling the implementation here
+// (CATCH_CONFIG_RUNNER) cost about 14 CPU seconds in each build of scripts/test.sh.
 #define CATCH_CONFIG_EXTERNAL_INTERFACES
 #include <catch2/catch.hpp>
 
@@ -29,8 +33,11 @@ CATCH_REGISTER_LISTENER(SkipGuard)
 
 }  // namespace
 
+// libCatch2WithMain.a's `int main(int argc, char* argv[]) { return Catch::Session().run(argc, argv); }`.
+extern "C" int promanim_catch2_main(int argc, char* argv[]);
+
 int main(int argc, char* argv[]) {
-    const int result = Catch::Session().run(argc, argv);
+    const int result = promanim_catch2_main(argc, argv);
     if (result != 0) return result;
     // Every test case that ran was skipped (the normal case under CTest, which runs one per process):
     // report the skip. A run of many cases where only some skipped passes, and lists them.

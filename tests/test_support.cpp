@@ -225,11 +225,11 @@ std::vector<float> resonated(std::vector<float> x, std::initializer_list<std::pa
     return x;
 }
 
-void write_wav_pcm16(const std::filesystem::path& path, const std::vector<float>& samples, int rate, int channels) {
-    std::ofstream out(path, std::ios::binary);
+namespace {
+// The 44-byte header of a 16-bit PCM WAV whose data chunk announces data_bytes.
+void write_pcm16_header(std::ofstream& out, std::uint32_t data_bytes, int rate, int channels) {
     auto u32 = [&out](std::uint32_t v) { out.write(reinterpret_cast<const char*>(&v), 4); };
     auto u16 = [&out](std::uint16_t v) { out.write(reinterpret_cast<const char*>(&v), 2); };
-    const auto data_bytes = static_cast<std::uint32_t>(samples.size() * 2);
     out.write("RIFF", 4);
     u32(36 + data_bytes);
     out.write("WAVEfmt ", 8);
@@ -242,10 +242,26 @@ void write_wav_pcm16(const std::filesystem::path& path, const std::vector<float>
     u16(16);
     out.write("data", 4);
     u32(data_bytes);
+}
+}  // namespace
+
+void write_wav_pcm16(const std::filesystem::path& path, const std::vector<float>& samples, int rate, int channels) {
+    std::ofstream out(path, std::ios::binary);
+    write_pcm16_header(out, static_cast<std::uint32_t>(samples.size() * 2), rate, channels);
     for (float s : samples) {
         const float clamped = s > 1.0f ? 1.0f : (s < -1.0f ? -1.0f : s);
-        u16(static_cast<std::uint16_t>(static_cast<std::int16_t>(clamped * 32767.0f)));
+        const auto v = static_cast<std::uint16_t>(static_cast<std::int16_t>(clamped * 32767.0f));
+        out.write(reinterpret_cast<const char*>(&v), 2);
     }
+}
+
+void write_sparse_silence_wav(const std::filesystem::path& path, double seconds) {
+    const auto bytes = static_cast<std::uint32_t>(seconds * 16000) * 2u;
+    {
+        std::ofstream out(path, std::ios::binary);
+        write_pcm16_header(out, bytes, 16000, 1);
+    }
+    std::filesystem::resize_file(path, 44 + static_cast<std::uintmax_t>(bytes));
 }
 
 }  // namespace promanim::test

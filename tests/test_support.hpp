@@ -120,4 +120,8 @@ std::vector<float> resonated(std::vector<float> x, std::initializer_list<std::pa
 // A mono sine/silence test signal as a 16-bit WAV written directly (no sox needed).
 void write_wav_pcm16(const std::filesystem::path& path, const std::vector<float>& samples, int rate, int channels = 1);
 
+// A 16 kHz 16-bit mono WAV of `seconds` of silence whose data is a hole in a sparse file: hours of
+// audio cost nothing on disk and nothing to write.
+void write_sparse_silence_wav(const std::filesystem::path& path, double seconds);
+
 }  // namespace promanim::test

@@ -18,6 +18,18 @@ option(PROMANIM_SANITIZE "Build everything with AddressSanitizer and UndefinedBe
 # "Build time"). For editing and rebuilding one file at a time, configure with -DPROMANIM_UNITY_BUILD=OFF.
 option(PROMANIM_UNITY_BUILD "Compile each stage folder as one translation unit" ON)
 
+# Debug information in the optimised build (RelWithDebInfo, what scripts/build.sh configures): line
+# tables (-g1) by default, which is what backtraces, perf and the sanitizers' reports use. Full -g
+# (locals and types, for stepping through optimised code in gdb) made every file about 40 % slower to
+# compile (GCC's variable tracking at -O2; docs/performance.md, "Build time") and changes no code.
+set(PROMANIM_DEBUG_INFO lines CACHE STRING "Debug information of RelWithDebInfo builds: lines (-g1) or full (-g)")
+set_property(CACHE PROMANIM_DEBUG_INFO PROPERTY STRINGS lines full)
+if(PROMANIM_DEBUG_INFO STREQUAL "lines")
+  add_compile_options($<$<CONFIG:RelWithDebInfo>:-g1>)
+elseif(NOT PROMANIM_DEBUG_INFO STREQUAL "full")
+  message(FATAL_ERROR "PROMANIM_DEBUG_INFO is lines or full, not '${PROMANIM_DEBUG_INFO}'")
+endif()
+
 # Every dependency is a Debian package (scripts/setup.sh installs them).
 find_package(TinyGLTF REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)

@@ -2,8 +2,14 @@
 # Installs everything promanim needs to build and test: Debian packages with apt-get and the npm tools
 # of the tests (the Khronos glTF-Validator) from the committed package-lock.json.
 # Idempotent and non-interactive; when everything is present it only checks, in about a second.
-#   scripts/setup.sh            build + test dependencies
-#   scripts/setup.sh --build    build dependencies only (enough to run promanim)
+#   scripts/setup.sh              build + test dependencies
+#   scripts/setup.sh --build      build dependencies only (enough to run promanim)
+#   scripts/setup.sh --build-tests  what configuring and building the test suite needs: the build
+#                                 dependencies, node and npm, and npm ci (the build embeds three.js from
+#                                 node_modules and finds node when it configures). scripts/test.sh runs
+#                                 this first and then the whole set-up in the background while the
+#                                 normal build compiles: on a fresh machine installing Blender, Chromium
+#                                 and the other test tools takes about a minute, mostly not compiling.
 #   scripts/setup.sh --fuzz     also clang-14 and libFuzzer (scripts/fuzz.sh)
 #   scripts/setup.sh --bench    also the libraries of the library A/Bs (bench/bench_libraries.sh) and perf
 set -euo pipefail
@@ -26,8 +32,15 @@ fuzz_packages=(clang-14 libclang-rt-14-dev)
 # them in when present, to repeat the comparison.
 bench_packages=(libfftw3-dev libjemalloc-dev linux-perf)
 
+# The test packages the build itself needs (node at configure time, npm for node_modules).
+build_test_packages=(nodejs npm)
+
 packages=("${build_packages[@]}")
-[[ "${1:-}" == "--build" ]] || packages+=("${test_packages[@]}")
+case "${1:-}" in
+  --build) ;;
+  --build-tests) packages+=("${build_test_packages[@]}") ;;
+  *) packages+=("${test_packages[@]}") ;;
+esac
 [[ "${1:-}" == "--fuzz" ]] && packages+=("${fuzz_packages[@]}")
 [[ "${1:-}" == "--bench" ]] && packages+=("${bench_packages[@]}")
 

@@ -5,8 +5,9 @@
 #     CI runs;
 #   - in the normal build (build/): the real clients (Blender, three.js and three-vrm in Chromium, the
 #     review pages), which test the files and not promanim's memory, and the [normal-build] cases, which
-#     measure the normal build itself (its allocator, its memory over 10 hours of audio). They run in the
-#     background while the sanitizer build compiles.
+#     measure the normal build itself (its allocator, its memory over 10 hours of audio). build/ builds
+#     only promanim and their runner (tests/test_normal_build.cpp), and they run in the background while
+#     the sanitizer build compiles.
 #   PROMANIM_SANITIZE=0 scripts/test.sh      the whole suite in the normal build only (no sanitizer build)
 #   PROMANIM_SANITIZE=only scripts/test.sh   only the sanitizer build and its suite
 #
@@ -18,9 +19,24 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 sanitize="${PROMANIM_SANITIZE:-1}"
 
-# Everything first, in the foreground: the build embeds three.js from node_modules (npm ci, here) when
-# it configures, so the test tools cannot install behind the first build.
-scripts/setup.sh
+# What the builds need first, in the foreground: the build packages, and node, npm and node_modules
+# (the build embeds three.js from node_modules and finds node when it configures). The test tools
+# (Blender, Chromium, sox, praat, ...: most of a fresh machine's set-up) install in the background
+# while the first build compiles; the tests wait for them (wait_for_setup).
+scripts/setup.sh --build-tests
+setup_log=$(mktemp -t promanim-setup.XXXXXX)
+scripts/setup.sh >"$setup_log" 2>&1 &
+setup_pid=$!
+wait_for_setup() {
+  local status=0
+  wait "$setup_pid" || status=$?
+  cat "$setup_log"
+  rm -f "$setup_log"
+  if ((status != 0)); then
+    echo "test: FAILED: scripts/setup.sh (the test tools) exited with $status" >&2
+    exit 1
+  fi
+}
 
 # Runs ctest in a build folder (extra arguments go to ctest), then fails if any test skipped for a
 # missing tool.
@@ -49,14 +65,20 @@ run_suite() {
 case "$sanitize" in
   0)
     scripts/build.sh
+    wait_for_setup
     run_suite build
     ;;
   only)
     PROMANIM_BUILD_DIR=build-asan scripts/build.sh -DPROMANIM_SANITIZE=ON
+    wait_for_setup
     run_suite build-asan
     ;;
   *)
-    scripts/build.sh
+    # build/ builds only what its tests use: promanim (the clients run it) and the small
+    # [normal-build] runner; the Catch2 suite is compiled in the sanitizer build only. In build/,
+    # `cmake --build build` (scripts/build.sh) still builds everything, and plain `ctest` runs all.
+    PROMANIM_BUILD_TARGETS="promanim promanim_normal_build_tests" scripts/build.sh
+    wait_for_setup
     # The normal build's part (clients, [normal-build]) in the background, while the sanitizer build
     # compiles: the client tests spend much of their time starting Blender and Chromium, and the two
     # together keep both cores busy. Its output is printed when it ends.

@@ -33,7 +33,10 @@ else()
 endif()
 
 # The core library: one folder per pipeline stage (decode -> analysis -> schedule -> bake -> gltf),
-# plus the profile, the pipeline that chains them, and the command line.
+# plus the profile, the pipeline that chains them, and the command line. The stages around the
+# pipeline that a run passes through briefly (reading the profile, mapping a rig, the batch runner, the
+# review page) are an object library of their own, promanim_core_cold, only so the sanitizer build can
+# compile them with its own flags (below); promanim_core contains its objects, in both builds.
 add_library(promanim_core STATIC
   common/error.cpp
   common/random.cpp
@@ -57,9 +60,6 @@ add_library(promanim_core STATIC
   analysis/export_tags.cpp
   analysis/formants.cpp
   analysis/band_levels.cpp
-  profile/profile.cpp
-  profile/json_reader.cpp
-  profile/character_set.cpp
   schedule/schedule.cpp
   schedule/lipsync.cpp
   schedule/mouth_curves.cpp
@@ -89,6 +89,12 @@ add_library(promanim_core STATIC
   gltf/write_gltf.cpp
   gltf/write_vrma.cpp
   pipeline/run_pipeline.cpp
+  $<TARGET_OBJECTS:promanim_core_cold>
+)
+add_library(promanim_core_cold OBJECT
+  profile/profile.cpp
+  profile/json_reader.cpp
+  profile/character_set.cpp
   report/render_report.cpp
   report/report_media.cpp
   report/report_player.cpp
@@ -101,19 +107,30 @@ add_library(promanim_core STATIC
   rigmap/make_profile.cpp
   rigmap/describe_rig.cpp
 )
-target_include_directories(promanim_core PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-promanim_unity_groups(promanim_core)
-target_compile_options(promanim_core PRIVATE ${PROMANIM_WARNINGS})
-target_compile_definitions(promanim_core PUBLIC PROMANIM_VERSION="${PROJECT_VERSION}")
-target_link_libraries(promanim_core
-  # nettle: promanim/batch.hpp's Sha256 holds nettle's sha256_ctx.
-  PUBLIC glm::glm PkgConfig::NETTLE
-  PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json Eigen3::Eigen PkgConfig::SNDFILE PkgConfig::SAMPLERATE
-          ZLIB::ZLIB  # the watchable review page compresses the model it embeds
-          promanim_pocketsphinx PkgConfig::ESPEAKNG
-          # Only gltf/meshopt_views.cpp includes meshoptimizer.h (whose API macro defaults to nothing), so
-          # the library is linked without its usage requirements: they would change every file's flags.
-          $<LINK_ONLY:meshoptimizer::meshoptimizer>)
+set(PROMANIM_CORE_PRIVATE_LIBRARIES
+  TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json Eigen3::Eigen PkgConfig::SNDFILE PkgConfig::SAMPLERATE
+  ZLIB::ZLIB  # the watchable review page compresses the model it embeds
+  promanim_pocketsphinx PkgConfig::ESPEAKNG
+  # Only gltf/meshopt_views.cpp includes meshoptimizer.h (whose API macro defaults to nothing), so
+  # the library is linked without its usage requirements: they would change every file's flags.
+  $<LINK_ONLY:meshoptimizer::meshoptimizer>)
+foreach(target promanim_core promanim_core_cold)
+  target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  promanim_unity_groups(${target})
+  target_compile_options(${target} PRIVATE ${PROMANIM_WARNINGS})
+  target_compile_definitions(${target} PUBLIC PROMANIM_VERSION="${PROJECT_VERSION}")
+endforeach()
+# nettle: promanim/batch.hpp's Sha256 holds nettle's sha256_ctx.
+target_link_libraries(promanim_core PUBLIC glm::glm PkgConfig::NETTLE PRIVATE ${PROMANIM_CORE_PRIVATE_LIBRARIES})
+target_link_libraries(promanim_core_cold PUBLIC glm::glm PkgConfig::NETTLE PRIVATE ${PROMANIM_CORE_PRIVATE_LIBRARIES})
+if(PROMANIM_SANITIZE)
+  # The sanitizer build compiles these stages and the command line at -O0 instead of -O1: the
+  # instrumented nlohmann/json and CLI11 templates they instantiate compiled in 60 % of the time (about
+  # 50 CPU seconds less in scripts/test.sh), and they run for milliseconds in each test. The sanitizers
+  # check -O0 code as fully as -O1 code. The pipeline's stages keep -O1: -O0 everywhere made the suite
+  # slower by more than it saved (docs/performance.md, "Build time").
+  target_compile_options(promanim_core_cold PRIVATE -O0)
+endif()
 
 # The analysis stage's signal loops are worth -O3 (loop vectorization and unrolling; no change to
 # floating-point semantics, so the output is the same bits as at -O2); docs/analysis.md "Speed" has
@@ -154,6 +171,9 @@ add_library(promanim_cli OBJECT
 # while CLI11's templates are most of what these files compile: -O1 (after the build type's -O2) builds
 # them in about two thirds of the time. One flag for the whole target keeps main.cpp in its unity group.
 target_compile_options(promanim_cli PRIVATE ${PROMANIM_WARNINGS} $<$<NOT:$<CONFIG:Debug>>:-O1>)
+if(PROMANIM_SANITIZE)
+  target_compile_options(promanim_cli PRIVATE -O0)  # as promanim_core_cold above
+endif()
 target_include_directories(promanim_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 promanim_unity_groups(promanim_cli)
 target_link_libraries(promanim_cli PRIVATE promanim_core CLI11::CLI11 nlohmann_json::nlohmann_json)

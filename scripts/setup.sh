@@ -15,7 +15,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-build_packages=(build-essential cmake pkg-config libtinygltf-dev libglm-dev libsndfile1-dev libeigen3-dev
+build_packages=(build-essential cmake ninja-build pkg-config libtinygltf-dev libglm-dev libsndfile1-dev libeigen3-dev
                 libcli11-dev catch2 nlohmann-json3-dev libsamplerate0-dev libmeshoptimizer-dev nettle-dev
                 libmimalloc-dev zlib1g-dev libpocketsphinx-dev pocketsphinx-en-us libespeak-ng-dev)
 # libpocketsphinx-dev + pocketsphinx-en-us (its US English models, 40 MB) drive the phonetic and transcript

@@ -78,7 +78,15 @@ endif()
 target_link_libraries(promanim_tests PRIVATE promanim_test_runner ${PROMANIM_CATCH2_LIBRARY} promanim_allocator
   promanim_core Catch2::Catch2 nlohmann_json::nlohmann_json Eigen3::Eigen ZLIB::ZLIB
   $<LINK_ONLY:meshoptimizer::meshoptimizer>)
-add_dependencies(promanim_tests promanim_catch2_library promanim promanim-make-rig)
+# The tests run promanim and the rig generator, so building promanim_tests builds them. With Ninja the
+# dependency is on the link only (LINK_DEPENDS), so the suite's files compile beside promanim's
+# instead of after its link; other generators order the whole target after them.
+add_dependencies(promanim_tests promanim_catch2_library)
+if(CMAKE_GENERATOR MATCHES "Ninja")
+  set_property(TARGET promanim_tests APPEND PROPERTY LINK_DEPENDS $<TARGET_FILE:promanim> $<TARGET_FILE:promanim-make-rig>)
+else()
+  add_dependencies(promanim_tests promanim promanim-make-rig)
+endif()
 
 # The cases tagged [normal-build] measure the normal build itself (its allocator, its memory over 10
 # hours of audio), which the sanitizers' allocator and shadow memory would make meaningless: their own
@@ -89,7 +97,12 @@ if(NOT PROMANIM_SANITIZE)
   promanim_test_code(promanim_normal_build_tests)
   target_link_libraries(promanim_normal_build_tests PRIVATE promanim_test_runner ${PROMANIM_CATCH2_LIBRARY}
     promanim_allocator promanim_core Catch2::Catch2)
-  add_dependencies(promanim_normal_build_tests promanim_catch2_library promanim)
+  add_dependencies(promanim_normal_build_tests promanim_catch2_library)
+  if(CMAKE_GENERATOR MATCHES "Ninja")
+    set_property(TARGET promanim_normal_build_tests APPEND PROPERTY LINK_DEPENDS $<TARGET_FILE:promanim>)
+  else()
+    add_dependencies(promanim_normal_build_tests promanim)
+  endif()
 endif()
 
 # The motion figures of one output, for scripts/motion_figures.sh (the same code the [rigmap] motion

@@ -22,21 +22,31 @@ sanitize="${PROMANIM_SANITIZE:-1}"
 # What the builds need first, in the foreground: the build packages, and node, npm and node_modules
 # (the build embeds three.js from node_modules and finds node when it configures). The test tools
 # (Blender, Chromium, sox, praat, ...: most of a fresh machine's set-up) install in the background
-# while the first build compiles; the tests wait for them (wait_for_setup).
+# while the builds compile; each test run first waits for them (setup_finished).
 scripts/setup.sh --build-tests
 setup_log=$(mktemp -t promanim-setup.XXXXXX)
-scripts/setup.sh >"$setup_log" 2>&1 &
-setup_pid=$!
-wait_for_setup() {
-  local status=0
-  wait "$setup_pid" || status=$?
+setup_status=$(mktemp -t promanim-setup-status.XXXXXX)  # the background set-up's exit status, once it ends
+(
+  status=0
+  scripts/setup.sh >"$setup_log" 2>&1 || status=$?
+  echo "$status" >"$setup_status"
+) &
+# Waits for the background set-up (from any subshell, unlike `wait`) and succeeds if it did.
+setup_finished() {
+  while [[ ! -s "$setup_status" ]]; do sleep 1; done
+  [[ "$(cat "$setup_status")" == 0 ]]
+}
+# Waits for it, prints its output and stops the test command if it failed.
+report_setup() {
+  local ok=1
+  setup_finished || ok=0
   cat "$setup_log"
-  rm -f "$setup_log"
-  if ((status != 0)); then
-    echo "test: FAILED: scripts/setup.sh (the test tools) exited with $status" >&2
+  if ((!ok)); then
+    echo "test: FAILED: scripts/setup.sh (the test tools) exited with $(cat "$setup_status")" >&2
     exit 1
   fi
 }
+trap 'rm -f "$setup_log" "$setup_status"' EXIT
 
 # Runs ctest in a build folder (extra arguments go to ctest), then fails if any test skipped for a
 # missing tool.
@@ -65,12 +75,12 @@ run_suite() {
 case "$sanitize" in
   0)
     scripts/build.sh
-    wait_for_setup
+    report_setup
     run_suite build
     ;;
   only)
     PROMANIM_BUILD_DIR=build-asan scripts/build.sh -DPROMANIM_SANITIZE=ON
-    wait_for_setup
+    report_setup
     run_suite build-asan
     ;;
   *)
@@ -78,22 +88,26 @@ case "$sanitize" in
     # [normal-build] runner; the Catch2 suite is compiled in the sanitizer build only. In build/,
     # `cmake --build build` (scripts/build.sh) still builds everything, and plain `ctest` runs all.
     PROMANIM_BUILD_TARGETS="promanim promanim_normal_build_tests" scripts/build.sh
-    wait_for_setup
-    # The normal build's part (clients, [normal-build]) in the background, while the sanitizer build
-    # compiles: the client tests spend much of their time starting Blender and Chromium, and the two
-    # together keep both cores busy. Its output is printed when it ends.
+    # The normal build's part (clients, [normal-build]) in the background, once the test tools are
+    # installed, while the sanitizer build compiles: the client tests spend much of their time
+    # starting Blender and Chromium, and the two together keep both cores busy. Its output is printed
+    # when it ends.
     normal_log="build/Testing/normal-pass.log"
     mkdir -p build/Testing
     echo "test: the normal build's client and [normal-build] tests in the background ($normal_log)"
-    (run_suite build -L 'clients|normal_build' >"$normal_log" 2>&1) &
+    (
+      if ! setup_finished; then echo "test: not run: scripts/setup.sh failed"; exit 1; fi
+      run_suite build -L 'clients|normal_build'
+    ) >"$normal_log" 2>&1 &
     normal_pid=$!
-    trap 'kill "$normal_pid" 2>/dev/null || true' EXIT
+    trap 'kill "$normal_pid" 2>/dev/null || true; rm -f "$setup_log" "$setup_status"' EXIT
     echo "test: the Catch2 suite under AddressSanitizer + UBSan (build-asan/)"
     asan_status=0
-    { PROMANIM_BUILD_DIR=build-asan scripts/build.sh -DPROMANIM_SANITIZE=ON && run_suite build-asan; } || asan_status=$?
+    { PROMANIM_BUILD_DIR=build-asan scripts/build.sh -DPROMANIM_SANITIZE=ON && report_setup && run_suite build-asan; } ||
+      asan_status=$?
     normal_status=0
     wait "$normal_pid" || normal_status=$?
-    trap - EXIT
+    trap 'rm -f "$setup_log" "$setup_status"' EXIT
     echo "test: the normal build's client and [normal-build] tests:"
     cat "$normal_log"
     if ((asan_status != 0 || normal_status != 0)); then

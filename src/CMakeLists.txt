@@ -125,8 +125,8 @@ target_link_libraries(promanim_core PUBLIC glm::glm PkgConfig::NETTLE PRIVATE ${
 target_link_libraries(promanim_core_cold PUBLIC glm::glm PkgConfig::NETTLE PRIVATE ${PROMANIM_CORE_PRIVATE_LIBRARIES})
 if(PROMANIM_SANITIZE)
   # The sanitizer build compiles these stages and the command line at -O0 instead of -O1: the
-  # instrumented nlohmann/json and CLI11 templates they instantiate compiled in 60 % of the time (about
-  # 50 CPU seconds less in scripts/test.sh), and they run for milliseconds in each test. The sanitizers
+  # instrumented nlohmann/json and CLI11 templates they instantiate compiled in 63 % of the time (about
+  # 45 CPU seconds less in scripts/test.sh), and they run for milliseconds in each test. The sanitizers
   # check -O0 code as fully as -O1 code. The pipeline's stages keep -O1: -O0 everywhere made the suite
   # slower by more than it saved (docs/performance.md, "Build time").
   target_compile_options(promanim_core_cold PRIVATE -O0)

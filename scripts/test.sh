@@ -5,8 +5,9 @@
 #     CI runs;
 #   - in the normal build (build/): the real clients (Blender, three.js and three-vrm in Chromium, the
 #     review pages), which test the files and not promanim's memory, and the [normal-build] cases, which
-#     measure the normal build itself (its allocator, its memory over 10 hours of audio). They run in the
-#     background while the sanitizer build compiles.
+#     measure the normal build itself (its allocator, its memory over 10 hours of audio). build/ builds
+#     only promanim and their runner (tests/test_normal_build.cpp), and they run in the background while
+#     the sanitizer build compiles.
 #   PROMANIM_SANITIZE=0 scripts/test.sh      the whole suite in the normal build only (no sanitizer build)
 #   PROMANIM_SANITIZE=only scripts/test.sh   only the sanitizer build and its suite
 #
@@ -18,9 +19,34 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 sanitize="${PROMANIM_SANITIZE:-1}"
 
-# Everything first, in the foreground: the build embeds three.js from node_modules (npm ci, here) when
-# it configures, so the test tools cannot install behind the first build.
-scripts/setup.sh
+# What the builds need first, in the foreground: the build packages, and node, npm and node_modules
+# (the build embeds three.js from node_modules and finds node when it configures). The test tools
+# (Blender, Chromium, sox, praat, ...: most of a fresh machine's set-up) install in the background
+# while the builds compile; each test run first waits for them (setup_finished).
+scripts/setup.sh --build-tests
+setup_log=$(mktemp -t promanim-setup.XXXXXX)
+setup_status=$(mktemp -t promanim-setup-status.XXXXXX)  # the background set-up's exit status, once it ends
+(
+  status=0
+  scripts/setup.sh >"$setup_log" 2>&1 || status=$?
+  echo "$status" >"$setup_status"
+) &
+# Waits for the background set-up (from any subshell, unlike `wait`) and succeeds if it did.
+setup_finished() {
+  while [[ ! -s "$setup_status" ]]; do sleep 1; done
+  [[ "$(cat "$setup_status")" == 0 ]]
+}
+# Waits for it, prints its output and stops the test command if it failed.
+report_setup() {
+  local ok=1
+  setup_finished || ok=0
+  cat "$setup_log"
+  if ((!ok)); then
+    echo "test: FAILED: scripts/setup.sh (the test tools) exited with $(cat "$setup_status")" >&2
+    exit 1
+  fi
+}
+trap 'rm -f "$setup_log" "$setup_status"' EXIT
 
 # Runs ctest in a build folder (extra arguments go to ctest), then fails if any test skipped for a
 # missing tool.
@@ -49,29 +75,39 @@ run_suite() {
 case "$sanitize" in
   0)
     scripts/build.sh
+    report_setup
     run_suite build
     ;;
   only)
     PROMANIM_BUILD_DIR=build-asan scripts/build.sh -DPROMANIM_SANITIZE=ON
+    report_setup
     run_suite build-asan
     ;;
   *)
-    scripts/build.sh
-    # The normal build's part (clients, [normal-build]) in the background, while the sanitizer build
-    # compiles: the client tests spend much of their time starting Blender and Chromium, and the two
-    # together keep both cores busy. Its output is printed when it ends.
+    # build/ builds only what its tests use: promanim (the clients run it) and the small
+    # [normal-build] runner; the Catch2 suite is compiled in the sanitizer build only. In build/,
+    # `cmake --build build` (scripts/build.sh) still builds everything, and plain `ctest` runs all.
+    PROMANIM_BUILD_TARGETS="promanim promanim_normal_build_tests" scripts/build.sh
+    # The normal build's part (clients, [normal-build]) in the background, once the test tools are
+    # installed, while the sanitizer build compiles: the client tests spend much of their time
+    # starting Blender and Chromium, and the two together keep both cores busy. Its output is printed
+    # when it ends.
     normal_log="build/Testing/normal-pass.log"
     mkdir -p build/Testing
     echo "test: the normal build's client and [normal-build] tests in the background ($normal_log)"
-    (run_suite build -L 'clients|normal_build' >"$normal_log" 2>&1) &
+    (
+      if ! setup_finished; then echo "test: not run: scripts/setup.sh failed"; exit 1; fi
+      run_suite build -L 'clients|normal_build'
+    ) >"$normal_log" 2>&1 &
     normal_pid=$!
-    trap 'kill "$normal_pid" 2>/dev/null || true' EXIT
+    trap 'kill "$normal_pid" 2>/dev/null || true; rm -f "$setup_log" "$setup_status"' EXIT
     echo "test: the Catch2 suite under AddressSanitizer + UBSan (build-asan/)"
     asan_status=0
-    { PROMANIM_BUILD_DIR=build-asan scripts/build.sh -DPROMANIM_SANITIZE=ON && run_suite build-asan; } || asan_status=$?
+    { PROMANIM_BUILD_DIR=build-asan scripts/build.sh -DPROMANIM_SANITIZE=ON && report_setup && run_suite build-asan; } ||
+      asan_status=$?
     normal_status=0
     wait "$normal_pid" || normal_status=$?
-    trap - EXIT
+    trap 'rm -f "$setup_log" "$setup_status"' EXIT
     echo "test: the normal build's client and [normal-build] tests:"
     cat "$normal_log"
     if ((asan_status != 0 || normal_status != 0)); then

@@ -631,3 +631,20 @@ TEST_CASE("resample: content above the new Nyquist frequency is filtered out", "
     std::vector<float> mid(out.begin() + 1000, out.end() - 1000);
     CHECK(peak(mid) < 1e-3);
 }
+
+TEST_CASE("decode: a file that is not audio leaves no descriptor open", "[decode]") {
+    // libsndfile 1.2.0 closes the descriptor it is given when sf_open_fd fails, whatever close_desc
+    // says, so decode_audio gives it a duplicate to own and closes its own original (closing the one
+    // libsndfile had closed would close whatever another thread opened under that number in between:
+    // the batch test with --jobs 2 saw "Bad file descriptor" that way). Nothing may leak either: a
+    // batch over thousands of bad files would run out of descriptors.
+    TempDir dir;
+    const fs::path bad = dir / "not_audio.wav";
+    std::ofstream(bad) << "not audio at all";
+    auto open_descriptors = [] {
+        return std::distance(fs::directory_iterator("/proc/self/fd"), fs::directory_iterator{});
+    };
+    const auto before = open_descriptors();
+    for (int i = 0; i < 50; ++i) CHECK_THROWS_AS(promanim::decode_audio(bad, DecodeParams{}), Error);
+    CHECK(open_descriptors() == before);
+}

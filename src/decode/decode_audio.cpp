@@ -265,8 +265,17 @@ Audio decode_audio(const std::filesystem::path& path, const DecodeParams& params
     const bool looks_like_glb = starts_with_bytes(fd_guard.fd, "glTF", 4);
 
     SF_INFO info{};
-    // close_desc = SF_FALSE: fd_guard owns the descriptor on every path.
-    SndfilePtr snd(sf_open_fd(fd_guard.fd, SFM_READ, &info, SF_FALSE));
+    // libsndfile gets a duplicate of the descriptor to own (close_desc = SF_TRUE) and fd_guard keeps
+    // the original. libsndfile 1.2.0 (Debian 12) closes the descriptor it was given when the open fails,
+    // even with close_desc = SF_FALSE (libsndfile issue #949): with fd_guard closing it as well, the
+    // second close hit whatever file another batch job's thread had opened under that number in
+    // between (seen as "Bad file descriptor" reading a rig or an audio file in `batch --jobs 2`).
+    const int lib_fd = ::fcntl(fd_guard.fd, F_DUPFD_CLOEXEC, 0);
+    if (lib_fd < 0) {
+        const int e = errno;
+        fail(path, std::string("cannot be opened (") + std::strerror(e) + "); too many open files?");
+    }
+    SndfilePtr snd(sf_open_fd(lib_fd, SFM_READ, &info, SF_TRUE));
     if (!snd) {
         const int code = sf_error(nullptr);
         const std::string lib = std::string(" (libsndfile: \"") + sf_strerror(nullptr) + "\")";

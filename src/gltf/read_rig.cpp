@@ -54,7 +54,10 @@ Bytes read_open_file(int fd, const std::filesystem::path& shown, std::uint64_t m
     while (done < bytes.size()) {
         const ssize_t n = ::read(fd, bytes.data() + done, bytes.size() - done);
         if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) fail_rig(rig, "read error in " + what + " " + shown.string());
+        if (n < 0) fail_rig(rig, "read error in " + what + " " + shown.string() + ": " + std::strerror(errno));
+        if (n == 0)
+            fail_rig(rig, what + " " + shown.string() + " ended after " + std::to_string(done) + " of its " +
+                              std::to_string(bytes.size()) + " bytes (changed while being read?)");
         done += static_cast<std::size_t>(n);
     }
     return bytes;

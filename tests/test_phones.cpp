@@ -23,6 +23,17 @@ using namespace promanim;
 
 namespace {
 
+// Speech of `duration_s` at a steady -20 dB on the 10 ms envelope grid, with the given phones.
+SpeechAnalysis phone_speech(double duration_s, std::vector<TimedPhone> phones) {
+    SpeechAnalysis a;
+    a.duration_s = duration_s;
+    a.rms_db.start_s = 0.0;
+    a.rms_db.step_s = 0.01;
+    a.rms_db.values.assign(static_cast<std::size_t>(std::lround(duration_s / 0.01)), -20.0f);
+    a.phones = std::move(phones);
+    return a;
+}
+
 bool have_models() {
     try {
         find_phone_models();
@@ -81,14 +92,9 @@ TEST_CASE("Utterance spans cover the recording and cut only in long pauses", "[p
 }
 
 TEST_CASE("Phone lip sync: bilabials shut the jaw, vowels open it by height, /h/ takes the next vowel", "[phones]") {
-    SpeechAnalysis a;
-    a.duration_s = 1.2;
-    a.rms_db.start_s = 0.0;
-    a.rms_db.step_s = 0.01;
-    a.rms_db.values.assign(120, -20.0f);
     // "ma he bee" with pauses around it: SIL M AA HH IY B IY SIL
-    a.phones = {{"SIL", 0.0, 0.2}, {"M", 0.2, 0.3}, {"AA", 0.3, 0.5}, {"HH", 0.5, 0.58}, {"IY", 0.58, 0.75},
-                {"B", 0.75, 0.83}, {"IY", 0.83, 1.0}, {"SIL", 1.0, 1.2}};
+    const SpeechAnalysis a = phone_speech(1.2, {{"SIL", 0.0, 0.2}, {"M", 0.2, 0.3}, {"AA", 0.3, 0.5}, {"HH", 0.5, 0.58},
+                                                {"IY", 0.58, 0.75}, {"B", 0.75, 0.83}, {"IY", 0.83, 1.0}, {"SIL", 1.0, 1.2}});
     LipSyncParams params;
     params.source = LipSyncSource::Phonetic;
     const LipSync lips = schedule_lipsync(a, params);
@@ -113,12 +119,7 @@ TEST_CASE("Phone lip sync: a consonant holds the teeth together over its middle,
     // "asa": a 120 ms /s/ between two open vowels. Its middle half (0.43-0.49 s) is held at
     // consonant_open before smoothing, so after the 25 ms Gaussian it stays low across that stretch;
     // a single knot at the midpoint gave only a dip there, half way to the vowels 30 ms off it.
-    SpeechAnalysis a;
-    a.duration_s = 1.0;
-    a.rms_db.start_s = 0.0;
-    a.rms_db.step_s = 0.01;
-    a.rms_db.values.assign(100, -20.0f);
-    a.phones = {{"SIL", 0.0, 0.2}, {"AA", 0.2, 0.4}, {"S", 0.4, 0.52}, {"AA", 0.52, 0.72}, {"SIL", 0.72, 1.0}};
+    const SpeechAnalysis a = phone_speech(1.0, {{"SIL", 0.0, 0.2}, {"AA", 0.2, 0.4}, {"S", 0.4, 0.52}, {"AA", 0.52, 0.72}, {"SIL", 0.72, 1.0}});
     LipSyncParams params;
     params.source = LipSyncSource::Phonetic;
     const LipSync lips = schedule_lipsync(a, params);

@@ -53,6 +53,34 @@ void merge_consonants(std::vector<MouthEvent>& mouth, const std::vector<MouthEve
     mouth = std::move(vowels);
 }
 
+// Each vowel shape takes the shape of the first phone viseme (in list order) whose span holds its peak.
+// The phones' visemes come in time order, so that is the first one, among those starting at or before
+// the peak, whose end is past it: where the running maximum of their ends first passes the peak, found
+// by binary search (every pair was quadratic in the length of the recording). Out of order, every
+// viseme is tried.
+void relabel_vowels(std::vector<MouthEvent>& mouth, const std::vector<MouthEvent>& visemes) {
+    const bool in_order = std::is_sorted(visemes.begin(), visemes.end(),
+                                         [](const MouthEvent& x, const MouthEvent& y) { return x.start_s < y.start_s; });
+    std::vector<double> ends_so_far(visemes.size());
+    for (std::size_t i = 0; i < visemes.size(); ++i)
+        ends_so_far[i] = i == 0 ? visemes[i].end_s : std::max(ends_so_far[i - 1], visemes[i].end_s);
+    for (MouthEvent& m : mouth) {
+        if (!in_order) {
+            for (const MouthEvent& v : visemes)
+                if (v.start_s <= m.peak_s && m.peak_s < v.end_s) {
+                    m.shape = v.shape;
+                    break;
+                }
+            continue;
+        }
+        const auto started = static_cast<std::size_t>(
+            std::upper_bound(visemes.begin(), visemes.end(), m.peak_s, [](double t, const MouthEvent& v) { return t < v.start_s; }) -
+            visemes.begin());
+        const auto first = static_cast<std::size_t>(std::upper_bound(ends_so_far.begin(), ends_so_far.end(), m.peak_s) - ends_so_far.begin());
+        if (first < started) m.shape = visemes[first].shape;
+    }
+}
+
 }  // namespace
 
 SchedulerParams scheduler_params(const Profile& profile) {
@@ -99,13 +127,7 @@ Schedule schedule_behaviour(const SpeechAnalysis& analysis, const Rig& rig, cons
     if (shows.mouth_shape || shows.vowel_visemes)
         schedule.mouth = schedule_mouth(analysis, params.mouth, shows.vowel_visemes);
     // With phones the vowel's identity is known: its viseme replaces the one its formants suggested.
-    if (shows.vowel_visemes && params.mouth.visemes)
-        for (MouthEvent& m : schedule.mouth)
-            for (const MouthEvent& v : lips.vowel_visemes)
-                if (v.start_s <= m.peak_s && m.peak_s < v.end_s) {
-                    m.shape = v.shape;
-                    break;
-                }
+    if (shows.vowel_visemes && params.mouth.visemes) relabel_vowels(schedule.mouth, lips.vowel_visemes);
     merge_consonants(schedule.mouth, lips.consonants, shows);
     if (!params.gaze.eyes.empty() || shows.look_morphs) schedule.gaze = schedule_gaze(analysis, rig, params.gaze, seed);
     schedule.breaths = schedule_breaths(analysis, params.base);

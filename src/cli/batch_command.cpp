@@ -1,12 +1,10 @@
 // promanim batch: many jobs from a manifest (CSV or JSON Lines) or a list of audio files, on a pool
 // of threads, with a progress bar, JSON events for pipeline tools and a summary. docs/batch.md.
-#include <sched.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cmath>
 #include <iostream>
-#include <thread>
 
 #include <nlohmann/json.hpp>
 

@@ -23,7 +23,7 @@ unsigned resolve_threads(unsigned requested);
 void run_tasks(unsigned threads, const std::vector<std::function<void()>>& tasks);
 
 // body(begin, end) over [0, n) cut into at most `threads` contiguous ranges of at least `min_range`
-// items (fewer ranges when n is small), one per thread, the first on the calling thread.
+// items (fewer ranges when n is small), each range one task of run_tasks.
 void run_ranges(unsigned threads, std::size_t n, std::size_t min_range,
                 const std::function<void(std::size_t begin, std::size_t end)>& body);
 

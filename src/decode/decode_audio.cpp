@@ -15,8 +15,8 @@
 // pass band above anything promanim measures.
 
 #include "promanim/audio.hpp"
-#include "common/parallel.hpp"
 #include "promanim/error.hpp"
+#include "common/parallel.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>

@@ -2,7 +2,8 @@
 """Cross-validation of the acoustic lip sync's defaults on the dev corpus (issue 13).
 
 usage: scripts/cross_validate_lipsync.py EXE RIG PROFILE CORPUS_DIR [--folds K] [--extra DIR ...]
-                                         [--grid default|vowels|speaker|none] [--jobs N]
+                                         [--grid default|vowels|speaker|phones|none] [--jobs N]
+                                         [--source acoustic|phonetic|transcript]
 
 Defaults tuned on the whole dev corpus scored much lower on a held-out set before, so the figures
 that matter are the held-out ones. The utterances are split into K folds (default 5): an utterance
@@ -21,6 +22,11 @@ by how much each metric moves between reasonable settings, and the smallest marg
 --extra DIR adds a set scored the same way (e.g. other-language speech from
 scripts/espeak_phone_truth.py), part of the folds and of the objective with its own targets
 (closure >= 0.80, chatter <= 0.15: the issue's language-independence goal).
+
+--source phonetic runs every file with `--lipsync phonetic`, --source transcript with `--transcript`
+(each file's truth `text`, as lipsync_score.py --text does); the objective then uses that source's
+targets from the issue (the languages' extra targets apply to the acoustic source only: the phone
+sources are US English).
 
 Every run is `EXE WAV --rig RIG --profile P -o out.glb` on a copy of PROFILE whose `lipsync` keys are
 set to the grid point; scores come from lipsync_score.py's own functions (imported from CORPUS_DIR).
@@ -55,12 +61,24 @@ GRIDS = {
         'lipsync.vowel_range_quantile': [0.0, 0.1, 0.2],
         'lipsync.vowel_range_prior': [0.0, 8.0],
     },
+    # The phone sources' own smoothing of their jaw targets (issue 13, phonetic and transcript).
+    'phones': {
+        'lipsync.phone_smoothing_ms': [4.0, 8.0, 12.0, 16.0, 20.0, 25.0],
+    },
     'none': {},
 }
 
-# (key, target, direction, scale): margin = direction * (value - target) / scale.
-TARGETS = [('closure', 0.80, +1, 0.05), ('open_in_closure', 0.12, -1, 0.02), ('chatter', 0.10, -1, 0.03),
-           ('r', 0.65, +1, 0.03), ('vowel_open', 0.30, +1, 0.05)]
+# (key, target, direction, scale): margin = direction * (value - target) / scale; per source, the
+# issue's table.
+SOURCE_TARGETS = {
+    'acoustic': [('closure', 0.80, +1, 0.05), ('open_in_closure', 0.12, -1, 0.02), ('chatter', 0.10, -1, 0.03),
+                 ('r', 0.65, +1, 0.03), ('vowel_open', 0.30, +1, 0.05)],
+    'phonetic': [('closure', 0.90, +1, 0.05), ('open_in_closure', 0.10, -1, 0.02), ('chatter', 0.04, -1, 0.03),
+                 ('r', 0.70, +1, 0.03), ('vowel_open', 0.35, +1, 0.05)],
+    'transcript': [('closure', 0.95, +1, 0.05), ('open_in_closure', 0.08, -1, 0.02), ('chatter', 0.03, -1, 0.03),
+                   ('r', 0.75, +1, 0.03), ('vowel_open', 0.40, +1, 0.05)],
+}
+TARGETS = SOURCE_TARGETS['acoustic']
 EXTRA_TARGETS = [('closure', 0.80, +1, 0.05), ('chatter', 0.15, -1, 0.03)]
 
 
@@ -148,6 +166,12 @@ def main(argv):
     k = int(opt('--folds', '5'))
     jobs = int(opt('--jobs', str(os.cpu_count() or 1)))
     grid = GRIDS[opt('--grid', 'default')]
+    source = opt('--source', 'acoustic')
+    if source not in SOURCE_TARGETS:
+        print('--source must be one of ' + ', '.join(SOURCE_TARGETS), file=sys.stderr)
+        return 2
+    global TARGETS
+    TARGETS = SOURCE_TARGETS[source]
     extras = [opts[i + 1] for i, o in enumerate(opts) if o == '--extra']
     scorer = load_scorer(corpus)
     files = files_of(corpus, 'dev')
@@ -172,7 +196,14 @@ def main(argv):
         f = files[fi]
         work = os.path.join(tmp, 'run_%d_%d' % (pi, fi))
         os.makedirs(work, exist_ok=True)
-        pred = scorer.promanim_pred(exe, rig, profiles[pi], f['wav'], work)
+        extra = []
+        if source == 'phonetic':
+            extra = ['--lipsync', 'phonetic']
+        elif source == 'transcript':
+            text = os.path.join(work, 'transcript.txt')
+            open(text, 'w', encoding='utf-8').write(f['truth'].get('text', ''))
+            extra = ['--transcript', text]
+        pred = scorer.promanim_pred(exe, rig, profiles[pi], f['wav'], work, extra)
         row = scorer.score(f['truth'], pred)
         row['set'] = f['set']
         return pi, fi, row
@@ -201,6 +232,7 @@ def main(argv):
         cells = ['%-5s' % ('-' if figs[x] is None else '%.3f' % figs[x]) for x in ('closure', 'open_in_closure', 'chatter', 'r', 'vowel_open')]
         return '| %-34s | %5d | %s |' % (label, figs['files'], ' | '.join(cells))
 
+    print('source: %s' % source)
     print('grid: ' + (', '.join('%s in %s' % (x, grid[x]) for x in keys) or 'none (the committed profile only)'))
     print('folds: %d (utterance with its degraded copies in one fold)' % k)
     for fold, pi, n in chosen:

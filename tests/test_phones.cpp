@@ -23,13 +23,19 @@ using namespace promanim;
 
 namespace {
 
-// Speech of `duration_s` at a steady -20 dB on the 10 ms envelope grid, with the given phones.
+// Speech of `duration_s` on the 10 ms envelope grid with the given phones: a steady -20 dB over the
+// phones, a near-silent -80 dB over their silences (SIL) and outside them.
 SpeechAnalysis phone_speech(double duration_s, std::vector<TimedPhone> phones) {
     SpeechAnalysis a;
     a.duration_s = duration_s;
     a.rms_db.start_s = 0.0;
     a.rms_db.step_s = 0.01;
-    a.rms_db.values.assign(static_cast<std::size_t>(std::lround(duration_s / 0.01)), -20.0f);
+    a.rms_db.values.assign(static_cast<std::size_t>(std::lround(duration_s / 0.01)), -80.0f);
+    for (std::size_t i = 0; i < a.rms_db.values.size(); ++i) {
+        const double t = a.rms_db.time_at(i);
+        for (const TimedPhone& p : phones)
+            if (p.phone != "SIL" && p.start_s <= t && t < p.end_s) a.rms_db.values[i] = -20.0f;
+    }
     a.phones = std::move(phones);
     return a;
 }
@@ -117,8 +123,8 @@ TEST_CASE("Phone lip sync: bilabials shut the jaw, vowels open it by height, /h/
 
 TEST_CASE("Phone lip sync: a consonant holds the teeth together over its middle, not only at its midpoint", "[phones]") {
     // "asa": a 120 ms /s/ between two open vowels. Its middle half (0.43-0.49 s) is held at
-    // consonant_open before smoothing, so after the 25 ms Gaussian it stays low across that stretch;
-    // a single knot at the midpoint gave only a dip there, half way to the vowels 30 ms off it.
+    // consonant_open before smoothing, so after the Gaussian (phone_smoothing_ms) it stays low across
+    // that stretch; a single knot at the midpoint gave only a dip there, half way to the vowels 30 ms off it.
     const SpeechAnalysis a = phone_speech(1.0, {{"SIL", 0.0, 0.2}, {"AA", 0.2, 0.4}, {"S", 0.4, 0.52}, {"AA", 0.52, 0.72}, {"SIL", 0.72, 1.0}});
     LipSyncParams params;
     params.source = LipSyncSource::Phonetic;
@@ -130,6 +136,39 @@ TEST_CASE("Phone lip sync: a consonant holds the teeth together over its middle,
     for (double t : {0.43, 0.49}) CHECK(jaw(t) < 0.4f);
     CHECK(jaw(0.46) < 0.3f);
     CHECK(jaw(0.46) >= 0.15f);  // teeth together, lips apart: never shut
+}
+
+TEST_CASE("Phone lip sync: a vowel aligned over the quiet after it closes there, a silent stop closure does not", "[phones]") {
+    // An aligner stretches a phrase's last vowel over the pause after it: /a/ aligned 0.2-0.6 s, but
+    // the signal is speech only to 0.4 s. Then "a t a" whose /t/ closure (0.8-0.87 s) is silent.
+    SpeechAnalysis a = phone_speech(1.4, {{"SIL", 0.0, 0.2}, {"AA", 0.2, 0.6}, {"SIL", 0.6, 0.65}, {"AA", 0.65, 0.8},
+                                          {"T", 0.8, 0.9}, {"AA", 0.9, 1.1}, {"SIL", 1.1, 1.4}});
+    for (std::size_t i = 0; i < a.rms_db.values.size(); ++i) {
+        const double t = a.rms_db.time_at(i);
+        if ((t >= 0.4 && t < 0.6) || (t >= 0.8 && t < 0.87)) a.rms_db.values[i] = -80.0f;
+    }
+    LipSyncParams params;
+    params.source = LipSyncSource::Transcript;
+    const LipSync lips = schedule_lipsync(a, params);
+    auto jaw = [&](double t) { return lips.jaw_open.values[static_cast<std::size_t>(std::lround(t / 0.01))]; };
+    CHECK(jaw(0.3) > 0.8f);
+    for (double t = 0.45; t < 0.6; t += 0.01) CHECK(jaw(t) == 0.0f);  // the pause inside the aligned vowel
+    CHECK(jaw(0.72) > 0.8f);
+    for (double t = 0.82; t < 0.87; t += 0.01) {  // the /t/ closure: teeth together, lips apart
+        CHECK(jaw(t) >= 0.15f);
+        CHECK(jaw(t) < 0.5f);
+    }
+}
+
+TEST_CASE("Phone lip sync: /k g ng y r/ hold the teeth-together jaw between open vowels", "[phones]") {
+    const SpeechAnalysis a = phone_speech(1.0, {{"SIL", 0.0, 0.2}, {"AA", 0.2, 0.4}, {"K", 0.4, 0.52}, {"AA", 0.52, 0.72}, {"SIL", 0.72, 1.0}});
+    LipSyncParams params;
+    params.source = LipSyncSource::Phonetic;
+    const LipSync lips = schedule_lipsync(a, params);
+    auto jaw = [&](double t) { return lips.jaw_open.values[static_cast<std::size_t>(std::lround(t / 0.01))]; };
+    CHECK(jaw(0.3) > 0.8f);
+    CHECK(jaw(0.46) < 0.35f);   // consonant_open (0.25), not half way to the next /a/ (0.62)
+    CHECK(jaw(0.46) >= 0.15f);  // lips apart
 }
 
 TEST_CASE("Profile lipsync.source takes phonetic and transcript, --transcript wins and conflicts are usage errors", "[phones]") {
@@ -374,5 +413,43 @@ TEST_CASE("Phonetic and transcript runs are byte-identical, whatever the thread 
             else CHECK(bytes == first);
         }
         CHECK(test::read_text(dir / "tags.json").find("\"phones\"") != std::string::npos);
+    }
+}
+
+// Regression pins, not goals: lipsync_score.py's five figures for the two phone sources on the DEV
+// corpus (the transcript with each file's own text, as `--text` passes it), measured when
+// phone_smoothing_ms and the silent-vowel rule were chosen (scripts/cross_validate_lipsync.py
+// --source transcript|phonetic --grid phones), with a small margin. The transcript source meets the
+// issue 13 targets (closure >= 0.95, open_in_closure <= 0.08, chatter <= 0.03, r >= 0.75, vowel_open
+// >= 0.40); the phonetic source does not (docs/scheduler.md "Lip-sync sources").
+TEST_CASE("Phone lip sync on the dev corpus: regression pins of lipsync_score.py", "[phones][corpus]") {
+    PROMANIM_REQUIRE_SHARED();
+    PROMANIM_REQUIRE_TOOL("python3");
+    REQUIRE_PHONE_MODELS();
+    const auto corpus = *test::shared_dir() / "corpus-dev";
+    const auto scorer = corpus / "lipsync_score.py";
+    if (!std::filesystem::exists(scorer)) PROMANIM_SKIP(test::Absent::shared_data, "corpus-dev/lipsync_score.py", "the scorer is not in ../shared");
+    struct Pin {
+        const char* mode;
+        std::vector<std::string> args;
+        double closure, open_in_closure, chatter, r, vowel_open;
+    };
+    // Measured: transcript 0.951 / 0.053 / 0.014 / 0.776 / 0.433; phonetic 0.580 / 0.197 / 0.065 / 0.617 / 0.352
+    // (before this rule set: 0.951 / 0.052 / 0.008 / 0.716 / 0.425 and 0.556 / 0.206 / 0.063 / 0.579 / 0.315).
+    for (const Pin& pin : {Pin{"transcript", {"--text"}, 0.94, 0.07, 0.025, 0.76, 0.41},
+                           Pin{"phonetic", {"--args", "--lipsync phonetic"}, 0.55, 0.22, 0.08, 0.60, 0.33}}) {
+        std::vector<std::string> cmd{"python3", scorer.string(), "promanim", PROMANIM_EXE, test::bundled_rig().string(),
+                                     test::bundled_profile().string(), corpus.string()};
+        cmd.insert(cmd.end(), pin.args.begin(), pin.args.end());
+        const auto r = test::run_program(cmd);
+        INFO(pin.mode << ": " << r.out << r.err);
+        REQUIRE(r.exit_code == 0);
+        const auto s = nlohmann::json::parse(r.out.substr(r.out.rfind('{')));
+        WARN("lipsync_score.py (dev corpus, " << pin.mode << "): " << s.dump());
+        CHECK(s["closure"].get<double>() >= pin.closure);
+        CHECK(s["open_in_closure"].get<double>() <= pin.open_in_closure);
+        CHECK(s["chatter"].get<double>() <= pin.chatter);
+        CHECK(s["r"].get<double>() >= pin.r);
+        CHECK(s["vowel_open"].get<double>() >= pin.vowel_open);
     }
 }

@@ -453,6 +453,9 @@ std::vector<KeySpec> make_schema() {
          "about the fixed anchors (acoustic)");
     lips("lip_consonant_open", &LipSyncParams::lip_consonant_open, "", 0, 0.5,
          "phonetic and transcript sources: jaw openness on /f v/ (lower lip to the teeth) and /w/ (rounded lips)");
+    lips("phone_smoothing_ms", &LipSyncParams::phone_smoothing_ms, "ms", 0, 500,
+         "phonetic and transcript sources: sigma of the zero-phase Gaussian over the phones' jaw targets (the acoustic "
+         "jaw's smoothing_ms also smooths measurement jitter, which timed phones do not have)");
     lips("transcript_vowel_ratio", &LipSyncParams::transcript_vowel_ratio, "", 1.1, 10,
          "transcript source: the transcript's vowel count and the recording's detected vowels (each plus 2) may differ by at "
          "most this factor; a transcript outside it is not this recording's text and is not aligned (the run warns and "

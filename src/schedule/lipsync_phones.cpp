@@ -7,16 +7,17 @@
 //     (lip_consonant_open);
 //   - sibilants and dentals bring the teeth near together (SS), /t d n l/ raise the tongue (nn), both at
 //     consonant_open;
-//   - /k g ng y r/ and /h/ are made behind the lips and take the jaw of the next vowel (its anticipation:
-//     /h/ is that vowel breathed, the others half way to it);
+//   - /k g ng y r/ are made behind the lips with the tongue, on the jaw of /t d n l/ (consonant_open);
+//     /h/ takes the jaw of the next vowel (it is that vowel breathed);
 //   - vowels open the jaw by height (open 1, mid half way, close close_vowel_open), diphthongs glide to
 //     their second element, and rounded vowels round the lips from the start of the consonants before
 //     them (anticipatory rounding);
 //   - every phone holds its target over its middle half (consonants as vowels do);
-//   - silence of min_pause_s or more closes the mouth; shorter silences inside speech (stop closures,
-//     recognition gaps) are bridged.
-// The targets are joined linearly, smoothed with the same zero-phase Gaussian as the acoustic jaw, and
-// the closures are imposed afterwards so that no smoothing opens them.
+//   - silence of kPhonePauseS or more closes the mouth; shorter silences inside speech (stop closures,
+//     recognition gaps) are bridged, and frames of vowels and silences whose signal is below the
+//     speech gate are shut (an aligned vowel stretched over a pause).
+// The targets are joined linearly, smoothed with a zero-phase Gaussian of phone_smoothing_ms, and the
+// closures are imposed afterwards so that no smoothing opens them.
 #include <algorithm>
 #include <cmath>
 
@@ -83,6 +84,39 @@ MouthEvent shape_event(const char* shape, double start, double peak, double rele
     e.release_s = std::max(release, e.peak_s);
     e.end_s = std::min(duration, std::max(end, e.release_s + 1e-3));
     return e;
+}
+
+// The quietest level that is still speech: the acoustic jaw's gate (gate_db under the file's loud
+// speech, never under silence_floor_db, and noise_gate_db over the steady noise floor).
+double speech_gate_db(const std::vector<float>& level, const LipSyncParams& params) {
+    auto quantile = [&level](double q) {
+        std::vector<float> v = level;
+        const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5));
+        std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+        return static_cast<double>(v[k]);
+    };
+    double gate = std::max(quantile(0.95) + params.gate_db, params.silence_floor_db);
+    if (params.noise_percentile > 0.0) gate = std::max(gate, quantile(params.noise_percentile) + params.noise_gate_db);
+    return gate;
+}
+
+// Frames the phones give to a vowel or a silence but whose signal is below the speech gate are a pause:
+// an aligner stretches a phrase's last vowel over the quiet after it and leaves the pause a few frames
+// (dev corpus: a 135 ms comma pause aligned as 30 ms of silence, the mouth open at 0.87 through it).
+// Consonants are left alone: a stop's closure is silent and its jaw stays where the consonant holds it.
+void close_silent_vowels_and_pauses(std::vector<float>& open, const Contour& jaw, const std::vector<float>& level,
+                                    const std::vector<TimedPhone>& phones, const LipSyncParams& params) {
+    if (level.size() != open.size() || level.empty()) return;
+    const double gate = speech_gate_db(level, params);
+    std::size_t p = 0;
+    for (std::size_t i = 0; i < open.size(); ++i) {
+        const double t = jaw.time_at(i);
+        while (p < phones.size() && phones[p].end_s <= t) ++p;
+        if (p == phones.size()) break;
+        if (t < phones[p].start_s || level[i] >= gate) continue;
+        const Kind kind = kind_of(phones[p].phone);
+        if (kind == Kind::Vowel || kind == Kind::Silence) open[i] = 0.0f;
+    }
 }
 
 }  // namespace
@@ -161,7 +195,7 @@ LipSync schedule_lipsync_phones(const SpeechAnalysis& analysis, const LipSyncPar
                                                  a, std::max(b, a + kMinShapeS), b + params.release_ms / 1000.0, duration));
             break;
         case Kind::Back:
-            hold(std::max(params.consonant_open, 0.5 * (params.consonant_open + anticipated(i))));
+            hold(params.consonant_open);
             break;
         case Kind::Breath:
             hold(std::max(params.consonant_open, anticipated(i)));
@@ -203,7 +237,8 @@ LipSync schedule_lipsync_phones(const SpeechAnalysis& analysis, const LipSyncPar
         else v *= std::clamp(1.0 - (t - knots[k].first) / 0.05, 0.0, 1.0);
         open[i] = static_cast<float>(std::clamp(v, 0.0, 1.0));
     }
-    open = gaussian_smooth(open, params.smoothing_ms / 1000.0 / jaw.step_s);
+    close_silent_vowels_and_pauses(open, jaw, analysis.rms_db.values, phones, params);
+    open = gaussian_smooth(open, params.phone_smoothing_ms / 1000.0 / jaw.step_s);
 
     const double close_s = params.close_ms / 1000.0, release_s = params.release_ms / 1000.0;
     shut_on_closures(open, jaw, closures, close_s, release_s);

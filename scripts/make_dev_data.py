@@ -555,8 +555,8 @@ def main():
                         break
                     made.append((nm, finish_truth(g, nm, dst, "festival", origin="text_en_%02d" % (ti + 1))))
         else:
-            print("festival not installed: no new Festival speech (apt-get install festival festvox-kallpc16k "
-                  "festvox-kdlpc16k festvox-us-slt-hts)", file=sys.stderr)
+            print("festival not installed: no new Festival speech (scripts/setup.sh --dev-data, or apt-get install "
+                  "festival festvox-kallpc16k festvox-kdlpc16k festvox-us-slt-hts)", file=sys.stderr)
 
         # 4. monologues: utterances of one source with pauses, truth offset
         groups = {"human": ["hum_cards_005", "hum_goforward", "hum_cards_002", "hum_cards_003"],

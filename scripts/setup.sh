@@ -12,6 +12,7 @@
 #                                 and the other test tools takes about a minute, mostly not compiling.
 #   scripts/setup.sh --fuzz     also clang-14 and libFuzzer (scripts/fuzz.sh)
 #   scripts/setup.sh --bench    also the libraries of the library A/Bs (bench/bench_libraries.sh) and perf
+#   scripts/setup.sh --dev-data also Festival and its voices (scripts/make_dev_data.py's accent-truth speech)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -31,6 +32,9 @@ fuzz_packages=(clang-14 libclang-rt-14-dev)
 # FFTW lost its A/B against LaneFft, jemalloc against mimalloc (docs/performance.md); bench/ still builds
 # them in when present, to repeat the comparison.
 bench_packages=(libfftw3-dev libjemalloc-dev linux-perf)
+# scripts/make_dev_data.py's Festival speech (the only generated speech with accent truth, so the
+# prominence cross-validation needs it): Festival and the three voices it uses.
+dev_data_packages=(festival festvox-kallpc16k festvox-kdlpc16k festvox-us-slt-hts)
 
 # The test packages the build itself needs (node at configure time, npm for node_modules).
 build_test_packages=(nodejs npm)
@@ -43,6 +47,7 @@ case "${1:-}" in
 esac
 [[ "${1:-}" == "--fuzz" ]] && packages+=("${fuzz_packages[@]}")
 [[ "${1:-}" == "--bench" ]] && packages+=("${bench_packages[@]}")
+[[ "${1:-}" == "--dev-data" ]] && packages+=("${dev_data_packages[@]}")
 
 missing=()
 for p in "${packages[@]}"; do

@@ -25,6 +25,8 @@ scored on its held-out files. Held-out figures pool every held-out fold's files 
 score.py's TOTAL). Objectives:
   vowel keys:      mean(F1 all, F1 human, F1 degraded) - 0.004 * onset MAE (ms)
   prominence keys: min(P3acc / 0.72, rho / 0.62), minus 1 when accents at 3 < 0.45
+  stress keys:     rho (keys of the stress score only, which sets levels 0-2: level-3 precision and
+                   accents at 3 do not depend on them)
 Values go to promanim through a temporary profile of analysis.* keys (the analysis bench, one process
 for all files; the same loader as `promanim --profile`). Run time on the shared 2-core machine
 (198 files, 20 distinct analyses for the grid below): ~9 min, ~25 s per analysis of all files; with
@@ -57,6 +59,12 @@ GRID = collections.OrderedDict([
     ("analysis.prominence.broadband_weight", ([1.5, 2.0, 2.5], "prominence")),
     ("analysis.prominence.next_contrast_weight", ([0.5, 1.0, 1.5], "prominence")),
     ("analysis.prominence.pitch_weight", ([0.25, 0.5, 1.0], "prominence")),
+    # Stress-score-only keys: they move levels 0-2 and never level 3, so only the rank correlation sees
+    # them (the "stress" objective); under the prominence objective's min() they would be invisible
+    # whenever level-3 precision is the smaller term.
+    ("analysis.prominence.nucleus_weight", ([0.0, 0.5, 1.0, 1.5], "stress")),
+    ("analysis.prominence.nucleus_drop_db", ([6.0, 10.0, 15.0], "stress")),
+    # (emphasis_weight was in the grid: two folds chose 1.0 and held-out rho fell, docs/analysis.md.)
 ])
 
 GOALS = [  # (label, metric, source filter, goal, at_least)
@@ -223,6 +231,8 @@ def objective(runner, res, names, kind):
                if x is not None and x["f1"] is not None]
         return sum(f1s) / len(f1s) - 0.004 * (s["onset_mae_ms"] or 0.0)
     p3, rho, r3 = s["p3_accented"], s["prom_spearman"], s["r3_accented"]
+    if kind == "stress":
+        return -9.0 if rho is None else rho
     if p3 is None or rho is None:
         return -9.0
     return min(p3 / 0.72, rho / 0.62) - (1.0 if (r3 or 0.0) < 0.45 else 0.0)
@@ -236,7 +246,7 @@ def fit(runner, train, grid, base, margin=0.002):
     effects interact (a lower band edge and a higher rise threshold each help alone and hurt together,
     measured: held-out F1 0.952 against 0.961 for the defaults)."""
     chosen = dict(base)
-    for kind in ("vowel", "prominence"):
+    for kind in ("vowel", "prominence", "stress"):
         keys = [k for k, (vals, kd) in grid.items() if kd == kind]
         if not keys:
             continue

@@ -264,7 +264,7 @@ TEST_CASE("exports: JSON schema, CSV rows, TextGrid tiling, Audacity labels", "[
     REQUIRE(j["vowels"].size() == 3);
     for (const char* key : {"onset", "offset", "peak", "f0_hz", "intensity_db", "prominence", "f0_min_hz", "f0_max_hz",
                             "f0_slope_st_per_s", "duration", "jitter", "shimmer", "hnr_db", "activation", "evaluation",
-                            "tone_unit", "locution_group"})
+                            "tone_unit", "locution_group", "broadband_db", "nucleus_db", "emphasis_db"})
         CHECK(j["vowels"][0].contains(key));
     CHECK(j["tone_units"].size() >= 1);
     CHECK(j["locution_groups"].size() >= 1);
@@ -384,7 +384,7 @@ TEST_CASE("dev corpus scores (score.py) and F0 against Praat", "[analysis][corpu
         {"f0_gross_rate", 0.01, false, 0.0, 0.007, 0.005},
         {"p3_accented", 0.70, true, 0.73, 0.669, 0.658},
         {"r3_accented", 0.45, true, 0.51, 0.458, 0.476},
-        {"prom_spearman", 0.60, true, 0.625, 0.575, 0.643},
+        {"prom_spearman", 0.64, true, 0.668, 0.602, 0.643},
     };
     for (const Pin& p : pins) {
         const double value = tot[p.metric].get<double>();
@@ -524,8 +524,8 @@ TEST_CASE("two scores: the rise over the previous vowel sets levels 0-2 and only
         if (i % 4 == 1) CHECK(a[i].prominence > a[i + 2].prominence);  // riser above the faller two later
         if (i % 4 == 1) CHECK(a[i].prominence_score == a[i + 2].prominence_score);  // same accent score
     }
-    // Without the previous-vowel term both scores are one and the levels count the thresholds passed.
-    p.previous_contrast_weight = 0.0;
+    // Without the stress-only terms both scores are one and the levels count the thresholds passed.
+    p.previous_contrast_weight = p.nucleus_weight = p.emphasis_weight = 0.0;
     auto b = vs;
     analysis::tag_prominence(b, p);
     for (const Vowel& v : b) {
@@ -543,10 +543,115 @@ TEST_CASE("broadband energy is the Hann-windowed vowel's energy with its DC offs
     std::vector<Vowel> vs(2);
     vs[0].onset_s = 0.1, vs[0].offset_s = 0.3;
     vs[1].onset_s = 1.1, vs[1].offset_s = 1.2;  // after the end of the signal: nothing to measure
-    analysis::measure_broadband(vs, x, rate);
+    analysis::measure_broadband(vs, x, rate, 1000.0);
     // A^2/2 power times the Hann window's energy (3/8 of the 0.2 s) = 0.005 * 0.075 FS^2 s.
     CHECK(vs[0].broadband_db == Approx(10.0 * std::log10(0.005 * 0.075)).margin(0.05));
     CHECK(vs[1].broadband_db == -150.0);
+    CHECK_FALSE(vs[1].emphasis_db);
+}
+
+TEST_CASE("spectral emphasis is the vowel's energy above emphasis_hz relative to its whole band", "[analysis]") {
+    // Three vowels of the same level: a 300 Hz tone, the same with a 2.5 kHz partial a quarter of its
+    // amplitude, and a 2.5 kHz tone alone. Above 1 kHz the first has almost nothing (a 4th-order
+    // high-pass 1.7 octaves below its edge: ~ -40 dB), the second 1/17 of its energy (-12.3 dB), the
+    // third all of it (0 dB). The whole-band energy is the same for all three within 0.3 dB.
+    const double rate = 8000.0, pi = 3.14159265358979;
+    std::vector<float> x(24000);
+    for (std::size_t i = 0; i < x.size(); ++i) {
+        const double t = static_cast<double>(i) / rate;
+        const double lo = std::sin(2.0 * pi * 300.0 * t), hi = std::sin(2.0 * pi * 2500.0 * t);
+        x[i] = static_cast<float>(i < 8000 ? 0.1 * lo : i < 16000 ? 0.1 * (lo + 0.25 * hi) / std::sqrt(1.0625) : 0.1 * hi);
+    }
+    std::vector<Vowel> vs(3);
+    for (std::size_t k = 0; k < 3; ++k) vs[k].onset_s = 0.3 + static_cast<double>(k), vs[k].offset_s = vs[k].onset_s + 0.2;
+    analysis::measure_broadband(vs, x, rate, 1000.0);
+    for (const Vowel& v : vs) REQUIRE(v.emphasis_db);
+    CHECK(*vs[0].emphasis_db < -30.0);
+    CHECK(*vs[1].emphasis_db == Approx(-10.0 * std::log10(17.0)).margin(0.5));
+    CHECK(*vs[2].emphasis_db == Approx(0.0).margin(0.3));
+    CHECK(vs[0].broadband_db == Approx(vs[2].broadband_db).margin(0.3));
+    // An edge above 0.45 of the rate cannot be measured: no emphasis rather than a wrong one.
+    analysis::measure_broadband(vs, x, rate, 3700.0);
+    CHECK_FALSE(vs[0].emphasis_db);
+    CHECK(vs[0].broadband_db == Approx(vs[2].broadband_db).margin(0.3));
+}
+
+TEST_CASE("nucleus energy covers the loud stretch around the vowel, up to the neighbouring vowels' peaks", "[analysis]") {
+    // A 400 Hz tone at 0.1 FS from 0.2 to 0.5 s, 1e-4 FS (-60 dB under it) elsewhere. The vowel interval
+    // is the middle 0.1 s only; its nucleus is the loud stretch: the 30 ms frames (10 ms hop) centred
+    // 0.19 to 0.51 s (the outermost hold 5 ms of tone, -7.8 dB, within 10 dB of the top), i.e. the
+    // samples from 0.185 to 0.515 s, about 10 log10(3.3) = 5.2 dB more energy than the vowel's own.
+    const double rate = 8000.0, pi = 3.14159265358979;
+    std::vector<float> x(8000);
+    for (std::size_t i = 0; i < x.size(); ++i) {
+        const double t = static_cast<double>(i) / rate;
+        x[i] = static_cast<float>((t >= 0.2 && t < 0.5 ? 0.1 : 1e-4) * std::sin(2.0 * pi * 400.0 * t));
+    }
+    // broadband_db of an interval: the energy the nucleus must equal when it spans those samples.
+    const auto energy_of = [&](double a, double b) {
+        std::vector<Vowel> v(1);
+        v[0].onset_s = a, v[0].offset_s = b;
+        analysis::measure_broadband(v, x, rate, 0.0);
+        return v[0].broadband_db;
+    };
+    std::vector<Vowel> vs(1);
+    vs[0].onset_s = 0.3, vs[0].offset_s = 0.4, vs[0].peak_s = 0.35;
+    analysis::measure_broadband(vs, x, rate, 1000.0);
+    const EnvelopeParams frames;  // 10 ms hop, 30 ms window
+    analysis::measure_nucleus(vs, 0, 1, x, rate, frames, 10.0);
+    CHECK(vs[0].nucleus_db == Approx(energy_of(0.185, 0.515)).margin(1e-9));
+    CHECK(vs[0].nucleus_db - vs[0].broadband_db > 4.0);
+    CHECK(vs[0].nucleus_db - vs[0].broadband_db < 6.0);
+    // A 70 dB drop takes in the quiet surroundings too: the whole second.
+    auto wide = vs;
+    analysis::measure_nucleus(wide, 0, 1, x, rate, frames, 70.0);
+    CHECK(wide[0].nucleus_db == Approx(energy_of(0.0, 1.0)).margin(1e-9));
+    // A neighbour whose peak is at 0.45 s stops it at the last frame before that peak (0.44 s).
+    std::vector<Vowel> two(2);
+    two[0] = vs[0];
+    two[1].onset_s = 0.42, two[1].offset_s = 0.48, two[1].peak_s = 0.45;
+    analysis::measure_nucleus(two, 0, 1, x, rate, frames, 10.0);
+    CHECK(two[0].nucleus_db == Approx(energy_of(0.185, 0.445)).margin(1e-9));
+    CHECK(two[0].nucleus_db < vs[0].nucleus_db - 0.5);
+}
+
+TEST_CASE("stress-score features: nucleus energy and spectral emphasis order levels 0-2, not the accent score", "[analysis]") {
+    // Twelve vowels alike in every accent feature; every third has a louder nucleus (or more emphasis).
+    // With the feature's weight those vowels get a higher level than the others, the accent score
+    // (prominence_score) stays the same for all, and none reaches level 3; with the weight 0 all levels are equal.
+    std::vector<Vowel> vs(12);
+    for (std::size_t i = 0; i < vs.size(); ++i) {
+        vs[i].onset_s = 0.3 * static_cast<double>(i), vs[i].offset_s = vs[i].onset_s + 0.1;
+        vs[i].peak_s = vs[i].onset_s + 0.05;
+        vs[i].intensity_db = vs[i].intensity_mean_db = -25.0;
+        vs[i].broadband_db = -20.0;
+        vs[i].nucleus_db = -20.0;
+        vs[i].emphasis_db = -12.0;
+    }
+    for (const bool nucleus : {true, false}) {
+        INFO((nucleus ? "nucleus" : "emphasis"));
+        auto marked = vs;
+        for (std::size_t i = 0; i < marked.size(); i += 3) {
+            if (nucleus) marked[i].nucleus_db = -14.0;
+            else marked[i].emphasis_db = -6.0;
+        }
+        ProminenceParams p;
+        p.previous_contrast_weight = 0.0;
+        p.nucleus_weight = nucleus ? 2.0 : 0.0;  // stress score 2 z / (4.75 + 2): ~0.6 for the marked, 0 for the rest
+        p.emphasis_weight = nucleus ? 0.0 : 2.0;
+        auto a = marked;
+        analysis::tag_prominence(a, p);
+        for (std::size_t i = 0; i < a.size(); ++i) {
+            INFO("vowel " << i);
+            CHECK(a[i].prominence < 3);
+            CHECK(a[i].prominence_score == a[0].prominence_score);
+            if (i % 3 != 0) CHECK(a[i].prominence < a[0].prominence);
+        }
+        p.nucleus_weight = p.emphasis_weight = 0.0;
+        auto b = marked;
+        analysis::tag_prominence(b, p);
+        for (const Vowel& v : b) CHECK(v.prominence == b[0].prominence);
+    }
 }
 
 TEST_CASE("combined promoter: a vowel louder than the next one is promoted by next_contrast", "[analysis]") {

@@ -111,6 +111,14 @@ struct ProminenceParams {
     double voice_weight = 0.0;        // HNR dB (clear, modal voice), missing counts 0; [0, 4]
     double previous_contrast_weight = 1.0;  // broadband level minus the previous vowel's, in the stress
                                       // score only (levels 0-2; level 3 comes from the accent score); [0, 4]
+    // Stress-score-only features (levels 0-2), chosen by cross-validation (docs/analysis.md "Prominence"):
+    double nucleus_weight = 1.0;      // syllable-nucleus energy (Vowel::nucleus_db, utterance z); [0, 4]
+    double nucleus_drop_db = 10.0;    // the nucleus is the stretch around the vowel's loudest frame within
+                                      // this many dB of it (~8 kHz broadband level); [3, 30] dB
+    double emphasis_weight = 0.0;     // spectral emphasis (Vowel::emphasis_db, contrast with context_vowels
+                                      // neighbours; Sluijter & van Heuven 1996), off: cross-validated
+                                      // figures did not hold on human speech; [0, 4]
+    double emphasis_hz = 1000.0;      // emphasis = energy above this frequency minus the whole band; [250, 3000] Hz
     double level1_k = -0.2;           // stress-score thresholds for levels 1 and 2, accent-score threshold
                                       // for level 3, ascending; [-3, 3]
     double level2_k = 0.3;
@@ -137,6 +145,12 @@ struct Vowel {
     double intensity_mean_db = 0.0;      // mean of the intensity contour over the vowel, dBFS
     double broadband_db = 0.0;           // whole-band (to ~4 kHz) energy of the Hann-windowed vowel,
                                          // dB re 1 FS^2 s: level and duration together (loudness)
+    double nucleus_db = 0.0;             // the same energy over the syllable nucleus: the stretch around the
+                                         // vowel whose ~8 kHz broadband level stays within
+                                         // prominence.nucleus_drop_db of its loudest frame, dB re 1 FS^2 s
+    std::optional<double> emphasis_db;   // spectral emphasis: energy above prominence.emphasis_hz minus
+                                         // broadband_db over the same window, dB (<= 0); empty when the vowel
+                                         // is too short or the edge is above 0.45 of the ~8 kHz rate
     std::optional<double> jitter_local;  // mean |T(i) - T(i-1)| / mean T, fraction
     std::optional<double> shimmer_local; // mean |A(i) - A(i-1)| / mean A, fraction
     std::optional<double> hnr_db;        // from the autocorrelation peak r: 10 log10(r / (1 - r))

@@ -100,9 +100,14 @@ std::vector<Vowel> detect_vowels(const Contour& intensity_db, const PitchTrack& 
 
 // --- tag_vowels.cpp: duration, F0 and intensity statistics and contours per vowel.
 void tag_vowels(std::vector<Vowel>& vowels, const Contour& intensity_db, const PitchTrack& pitch);
-// Vowel::broadband_db from the signal at `rate` (the ~8 kHz formant rate, so every input rate gives
-// the same band).
-void measure_broadband(std::span<Vowel> vowels, const std::vector<float>& x, double rate);
+// Vowel::broadband_db and Vowel::emphasis_db (energy above emphasis_hz minus the whole band) from the
+// signal at `rate` (the ~8 kHz formant rate, so every input rate gives the same band).
+void measure_broadband(std::span<Vowel> vowels, const std::vector<float>& x, double rate, double emphasis_hz);
+// Vowel::nucleus_db of vowels [begin, end) from the same signal: frames of `frames` (the RMS envelope's hop
+// and window) between the neighbouring vowels' peaks, the stretch around the vowel's loudest frame within
+// drop_db of it, its Hann-windowed energy as broadband_db's. Reads the neighbours' peak_s only.
+void measure_nucleus(std::vector<Vowel>& vowels, std::size_t begin, std::size_t end, const std::vector<float>& x,
+                     double rate, const EnvelopeParams& frames, double drop_db);
 
 // --- voice_quality.cpp: local jitter, local shimmer, HNR.
 void measure_voice_quality(std::span<Vowel> vowels, const std::vector<float>& x, double rate,

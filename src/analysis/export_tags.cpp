@@ -55,7 +55,8 @@ std::string to_json(const SpeechAnalysis& a, const std::string& name) {
           << ", \"f0_min_hz\": " << opt(v.f0_min_hz, 2) << ", \"f0_max_hz\": " << opt(v.f0_max_hz, 2)
           << ", \"f0_slope_st_per_s\": " << opt(v.f0_slope_st_per_s, 2)
           << ", \"intensity_db\": " << num(v.intensity_db, 2) << ", \"intensity_mean_db\": " << num(v.intensity_mean_db, 2)
-          << ", \"broadband_db\": " << num(v.broadband_db, 2)
+          << ", \"broadband_db\": " << num(v.broadband_db, 2) << ", \"nucleus_db\": " << num(v.nucleus_db, 2)
+          << ", \"emphasis_db\": " << opt(v.emphasis_db, 2)
           << ", \"jitter\": " << opt(v.jitter_local, 5) << ", \"shimmer\": " << opt(v.shimmer_local, 5)
           << ", \"hnr_db\": " << opt(v.hnr_db, 2) << ", \"activation\": " << num(v.activation, 3)
           << ", \"evaluation\": " << num(v.evaluation, 3) << ", \"prominence\": " << v.prominence
@@ -96,14 +97,15 @@ std::string to_json(const SpeechAnalysis& a, const std::string& name) {
 std::string to_csv(const SpeechAnalysis& a) {
     std::ostringstream o;
     o << "index,onset,offset,peak,duration,f0_hz,f0_min_hz,f0_max_hz,f0_slope_st_per_s,intensity_db,"
-         "intensity_mean_db,broadband_db,jitter,shimmer,hnr_db,activation,evaluation,prominence,tone_unit,locution_group,"
+         "intensity_mean_db,broadband_db,nucleus_db,emphasis_db,jitter,shimmer,hnr_db,activation,evaluation,prominence,tone_unit,locution_group,"
          "prominence_score,f1_hz,f2_hz,vowel_class\n";
     for (std::size_t i = 0; i < a.vowels.size(); ++i) {
         const Vowel& v = a.vowels[i];
         o << i << ',' << num(v.onset_s, 4) << ',' << num(v.offset_s, 4) << ',' << num(v.peak_s, 4) << ','
           << num(v.duration_s(), 4) << ',' << opt(v.f0_mean_hz, 2, "") << ',' << opt(v.f0_min_hz, 2, "") << ','
           << opt(v.f0_max_hz, 2, "") << ',' << opt(v.f0_slope_st_per_s, 2, "") << ',' << num(v.intensity_db, 2) << ','
-          << num(v.intensity_mean_db, 2) << ',' << num(v.broadband_db, 2) << ',' << opt(v.jitter_local, 5, "") << ',' << opt(v.shimmer_local, 5, "") << ','
+          << num(v.intensity_mean_db, 2) << ',' << num(v.broadband_db, 2) << ',' << num(v.nucleus_db, 2) << ','
+          << opt(v.emphasis_db, 2, "") << ',' << opt(v.jitter_local, 5, "") << ',' << opt(v.shimmer_local, 5, "") << ','
           << opt(v.hnr_db, 2, "") << ',' << num(v.activation, 3) << ',' << num(v.evaluation, 3) << ','
           << v.prominence << ',' << v.tone_unit << ',' << v.locution_group << ',' << num(v.prominence_score, 3) << ','
           << opt(v.f1_hz, 1, "") << ',' << opt(v.f2_hz, 1, "") << ',' << vowel_class(v) << '\n';

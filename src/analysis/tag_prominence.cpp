@@ -18,8 +18,11 @@
 // neighbours - is 0, i.e. "at the centre"). Two scores, because stress and accent differ: the accent
 // score sum(w z) / sum(w) (exported as prominence_score) above level3_k makes a vowel level 3; below
 // it, the stress score, which adds Q = broadband level minus the previous vowel's (stress alternates:
-// a stressed vowel stands out from the one before) with previous_contrast_weight, gives 0, 1 or 2 by
-// level1_k < level2_k (strictly above). With that weight 0 the two scores are one and the levels are
+// a stressed vowel stands out from the one before) with previous_contrast_weight, U = the syllable
+// nucleus's energy with nucleus_weight (lexical stress is a property of the syllable's loudness, wider
+// than the vowel band's interval) and S = spectral emphasis minus its context_vowels neighbours' mean with
+// emphasis_weight (Sluijter & van Heuven 1996: a correlate of stress, not accent), gives 0, 1 or 2 by
+// level1_k < level2_k (strictly above). With those weights 0 the two scores are one and the levels are
 // the count of thresholds passed. Ties: equal scores get equal levels.
 #include <algorithm>
 #include <cmath>
@@ -92,8 +95,10 @@ void tag_prominence_combined(std::vector<Vowel>& vs, const ProminenceParams& p) 
     const auto zscore = [&](const std::vector<std::optional<double>>& x) {
         return robust_z_grouped(x, vs, p.per_locution_group);
     };
-    std::vector<std::optional<double>> peak(n), mean(n), broadband(n), dur(n), pitch(n), hnr(n);
+    std::vector<std::optional<double>> peak(n), mean(n), broadband(n), dur(n), pitch(n), hnr(n), nucleus(n), emphasis(n);
     for (std::size_t i = 0; i < n; ++i) {
+        nucleus[i] = vs[i].nucleus_db;
+        emphasis[i] = vs[i].emphasis_db;
         peak[i] = vs[i].intensity_db;
         mean[i] = vs[i].intensity_mean_db;
         broadband[i] = vs[i].broadband_db;
@@ -109,15 +114,18 @@ void tag_prominence_combined(std::vector<Vowel>& vs, const ProminenceParams& p) 
     const std::vector<double> zp = zscore(local_contrast(pitch, p.pitch_context_vowels));
     const std::vector<double> zh = zscore(hnr);
     const std::vector<double> zq = zscore(step_contrast(broadband, -1));
+    const std::vector<double> zu = zscore(nucleus);
+    const std::vector<double> zs = zscore(local_contrast(emphasis, p.context_vowels));
     const double wsum = p.intensity_weight + p.intensity_mean_weight + p.broadband_weight + p.next_contrast_weight +
                         p.duration_weight + p.pitch_weight + p.voice_weight;
-    const double stress_wsum = wsum + p.previous_contrast_weight;
+    const double stress_wsum = wsum + p.previous_contrast_weight + p.nucleus_weight + p.emphasis_weight;
     for (std::size_t i = 0; i < n; ++i) {
         const double sum = p.intensity_weight * zi[i] + p.intensity_mean_weight * zm[i] + p.broadband_weight * zb[i] +
                            p.next_contrast_weight * zn[i] + p.duration_weight * zd[i] + p.pitch_weight * zp[i] +
                            p.voice_weight * zh[i];
         const double accent = wsum > 0.0 ? sum / wsum : 0.0;
-        const double stress = stress_wsum > 0.0 ? (sum + p.previous_contrast_weight * zq[i]) / stress_wsum : 0.0;
+        const double stress_sum = sum + p.previous_contrast_weight * zq[i] + p.nucleus_weight * zu[i] + p.emphasis_weight * zs[i];
+        const double stress = stress_wsum > 0.0 ? stress_sum / stress_wsum : 0.0;
         vs[i].prominence_score = accent;
         vs[i].prominence = accent > p.level3_k ? 3 : (stress > p.level1_k ? 1 : 0) + (stress > p.level2_k ? 1 : 0);
     }

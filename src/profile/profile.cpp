@@ -332,6 +332,17 @@ std::vector<KeySpec> make_schema() {
     num("analysis.prominence.previous_contrast_weight",
         [a](Profile& p) -> double& { return a(p).prominence.previous_contrast_weight; }, "", 0, 4,
         "weight of the vowel's broadband level above the previous vowel's, in the stress score that sets levels 0-2 only");
+    num("analysis.prominence.nucleus_weight", [a](Profile& p) -> double& { return a(p).prominence.nucleus_weight; },
+        "", 0, 4, "weight of the syllable nucleus's energy (nucleus_db), in the stress score that sets levels 0-2 only");
+    num("analysis.prominence.nucleus_drop_db", [a](Profile& p) -> double& { return a(p).prominence.nucleus_drop_db; },
+        "dB", 3, 30, "the syllable nucleus is the stretch around the vowel's loudest broadband frame (~8 kHz signal, "
+        "envelope.hop_ms / window_ms frames) within this many dB of it, between the neighbouring vowels' peaks");
+    num("analysis.prominence.emphasis_weight", [a](Profile& p) -> double& { return a(p).prominence.emphasis_weight; },
+        "", 0, 4, "weight of the spectral emphasis (emphasis_db against its context_vowels neighbours), in the stress "
+        "score only; 0 = off (cross-validated, it did not hold on human speech)");
+    num("analysis.prominence.emphasis_hz", [a](Profile& p) -> double& { return a(p).prominence.emphasis_hz; }, "Hz",
+        250, 3000, "spectral emphasis = the vowel's energy above this frequency (4th-order Butterworth high-pass) "
+        "minus its whole-band energy");
     num("analysis.prominence.level1_k", [a](Profile& p) -> double& { return a(p).prominence.level1_k; }, "deviations",
         -3, 3, "stress score above which a vowel is at least level 1");
     num("analysis.prominence.level2_k", [a](Profile& p) -> double& { return a(p).prominence.level2_k; }, "deviations",

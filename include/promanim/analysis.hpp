@@ -149,8 +149,10 @@ struct Vowel {
                                          // vowel whose ~8 kHz broadband level stays within
                                          // prominence.nucleus_drop_db of its loudest frame, dB re 1 FS^2 s
     std::optional<double> emphasis_db;   // spectral emphasis: energy above prominence.emphasis_hz minus
-                                         // broadband_db over the same window, dB (<= 0); empty when the vowel
-                                         // is too short or the edge is above 0.45 of the ~8 kHz rate
+                                         // broadband_db over the same window, dB (<= 0); measured only when
+                                         // prominence.emphasis_weight > 0 (a high-pass over every vowel), empty
+                                         // otherwise and when the vowel is too short or the edge is above 0.45
+                                         // of the ~8 kHz rate
     std::optional<double> jitter_local;  // mean |T(i) - T(i-1)| / mean T, fraction
     std::optional<double> shimmer_local; // mean |A(i) - A(i-1)| / mean A, fraction
     std::optional<double> hnr_db;        // from the autocorrelation peak r: 10 log10(r / (1 - r))

@@ -124,7 +124,8 @@ SpeechAnalysis analyse_speech(const Audio& audio, const AnalysisParams& params, 
     constexpr std::size_t kMinVowelsPerThread = 256;
     run_ranges(threads, out.vowels.size(), kMinVowelsPerThread, [&](std::size_t begin, std::size_t end) {
         const std::span<Vowel> part(out.vowels.data() + begin, end - begin);
-        measure_broadband(part, x1, rate1, params.prominence.emphasis_hz);
+        // The emphasis costs a high-pass over every vowel: measured only when the promoter reads it.
+        measure_broadband(part, x1, rate1, params.prominence.emphasis_weight > 0.0 ? params.prominence.emphasis_hz : 0.0);
         measure_nucleus(out.vowels, begin, end, x1, rate1, params.envelope, params.prominence.nucleus_drop_db);
         measure_voice_quality(part, audio.samples, rate, pitch, params.voice);
         measure_formants(part, x1, rate1, params.formants);

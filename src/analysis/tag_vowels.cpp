@@ -170,9 +170,17 @@ void measure_nucleus(std::vector<Vowel>& vowels, std::size_t begin, std::size_t 
     const auto level = [&](std::ptrdiff_t f) {
         const auto c = static_cast<std::ptrdiff_t>(std::llround(static_cast<double>(f) * hop * rate));
         const std::ptrdiff_t a = std::max<std::ptrdiff_t>(0, c - half), b = std::min(n, c + half);
-        double e = 0.0;
-        for (std::ptrdiff_t i = a; i < b; ++i) e += static_cast<double>(x[static_cast<std::size_t>(i)]) * x[static_cast<std::size_t>(i)];
-        return 10.0 * std::log10(std::max(1e-12, e / static_cast<double>(2 * half)));
+        // Four interleaved partial sums (a fixed order, so the same bits everywhere; independent chains
+        // instead of one long dependent one).
+        double e[4] = {0.0, 0.0, 0.0, 0.0};
+        std::ptrdiff_t i = a;
+        for (; i + 4 <= b; i += 4)
+            for (int l = 0; l < 4; ++l) {
+                const double y = x[static_cast<std::size_t>(i + l)];
+                e[l] += y * y;
+            }
+        for (; i < b; ++i) e[0] += static_cast<double>(x[static_cast<std::size_t>(i)]) * x[static_cast<std::size_t>(i)];
+        return 10.0 * std::log10(std::max(1e-12, ((e[0] + e[1]) + (e[2] + e[3])) / static_cast<double>(2 * half)));
     };
     for (std::size_t i = begin; i < end; ++i) {
         Vowel& v = vowels[i];

@@ -196,6 +196,7 @@ struct SpeechAnalysis {
     double duration_s = 0.0;
     int sample_rate_hz = 0;
     Contour rms_db;               // broadband RMS level, dBFS, for lip sync (section 5.4)
+    double rms_window_s = 0.03;   // rms_db's centred window (analysis.envelope.window_ms)
     Contour intensity_db;         // Gaussian intensity of the vowel band, dBFS
     Contour f0_hz;                // pitch track, 0 where unvoiced
     BandLevels bands;             // on the rms_db hop, for the consonants of lip sync

@@ -222,6 +222,8 @@ const char* to_string(LipSyncSource source);
 struct LipSyncParams {
     bool enabled = true;
     double smoothing_ms = 25.0;   // Gaussian sigma of the zero-phase smoother (the paper's curve filter); [0, 500] ms
+    double acoustic_smoothing_ms = 5.0;  // the same for the acoustic source, whose jaw speed limit already
+                                          // bounds jitter; [0, 500] ms
     double gate_db = -30.0;       // level, relative to the file's loud speech, below which the jaw is closed; [-90, 0] dB
     double silence_floor_db = -80.0;  // absolute level (dBFS) below which the jaw is closed whatever the file's level; [-120, -20] dB
     double range_db = 30.0;       // level span above the gate that maps onto 0..1 openness; [1, 90] dB
@@ -240,6 +242,8 @@ struct LipSyncParams {
     double fricative_db = 0.0;        // high band over the first-formant band at or above this: frication; [-30, 40] dB
     double lingual_burst_db = -5.0;   // a closure released into a burst whose high band is at least this over its energy
                                       // below 1.3 kHz (low and first-formant bands) is /t d k g/: no lip closure; [-40, 40] dB
+    double inside_burst_db = 4.0;     // the same for a burst still inside the closure run (its last RMS window, where the
+                                      // sound has come back but stays under the gate); [-40, 40] dB
     double sibilant_db = 12.0;        // frication at least this far over it is a sibilant (SS), weaker is FF; [-30, 60] dB
     double consonant_open = 0.25;     // openness of the jaw on frication and alveolar murmur (teeth apart); [0.15, 1]
     double min_closure_ms = 40.0;     // a closure is held at least this long, ending at its release; [10, 300] ms

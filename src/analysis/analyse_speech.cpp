@@ -82,6 +82,7 @@ SpeechAnalysis analyse_speech(const Audio& audio, const AnalysisParams& params, 
     SpeechAnalysis out;
     out.duration_s = audio.duration_s();
     out.sample_rate_hz = audio.sample_rate_hz;
+    out.rms_window_s = params.envelope.window_ms / 1000.0;
     if (audio.samples.empty() || audio.sample_rate_hz <= 0) {
         out.rms_db = rms_envelope_db(audio, params.envelope);
         out.warnings.push_back("no audio samples: no vowels");

@@ -389,6 +389,9 @@ std::vector<KeySpec> make_schema() {
             "drive the jaw from the audio amplitude");
     num("lipsync.smoothing_ms", [](Profile& p) -> double& { return p.lipsync.smoothing_ms; }, "ms", 0, 500,
         "sigma of the zero-phase Gaussian smoother (the paper smooths the jaw curve against jitter)");
+    num("lipsync.acoustic_smoothing_ms", [](Profile& p) -> double& { return p.lipsync.acoustic_smoothing_ms; }, "ms", 0, 500,
+        "the same for the acoustic source, whose jaw speed limit (max_jaw_speed) already bounds jitter: more smoothing "
+        "blurs its closures and vowel heights (smoothing_ms stays the amplitude and phone sources')");
     num("lipsync.gate_db", [](Profile& p) -> double& { return p.lipsync.gate_db; }, "dB", -90, 0,
         "level relative to the file's loud speech (95th percentile) below which the jaw is fully closed");
     num("lipsync.silence_floor_db", [](Profile& p) -> double& { return p.lipsync.silence_floor_db; }, "dBFS", -120,
@@ -430,6 +433,9 @@ std::vector<KeySpec> make_schema() {
     lips("lingual_burst_db", &LipSyncParams::lingual_burst_db, "dB", -40, 40,
          "a closure released into a burst whose high band (above 2.5 kHz) is at least this over its energy below 1.3 kHz (low "
          "and first-formant bands together) was made by the tongue (/t d k g/): the lips stay apart");
+    lips("inside_burst_db", &LipSyncParams::inside_burst_db, "dB", -40, 40,
+         "the same test on a burst still inside the closure run, in the run's last RMS window, where the sound has come "
+         "back (noise_gate_db over the run's quietest frame) but stays under the gate: a weak or masked burst (acoustic)");
     lips("sibilant_db", &LipSyncParams::sibilant_db, "dB", -30, 60,
          "frication whose high band is at least this over its first-formant band is a sibilant (viseme_SS), weaker is viseme_FF");
     lips("consonant_open", &LipSyncParams::consonant_open, "", 0.15, 1,

@@ -140,14 +140,22 @@ const char* shape_of(Frame f) {
 }
 
 // The amplitude map of steps a-b, before smoothing.
-std::vector<float> amplitude_open(const std::vector<float>& level, const LipSyncParams& params, double noise_floor_db = -1e9) {
+std::vector<float> amplitude_open(const std::vector<float>& level, const LipSyncParams& params, double noise_floor_db = -1e9,
+                                  bool fit_range = false) {
     const double loud = percentile(level, 0.95);
     // The absolute floor keeps a silent file (whose "loud speech" is silence) from opening the mouth;
     // the noise floor keeps steady noise under speech from opening it.
     const double gate = std::max({loud + params.gate_db, params.silence_floor_db, noise_floor_db});
+    // With fit_range (the acoustic source), a gate raised above loud + gate_db by the noise or the silence
+    // floor takes the bottom off the speech's level range, not the top: the range shrinks to the span
+    // from the gate to the loud speech, so the file's loud vowels still open the mouth fully. The paper's
+    // map keeps range_db: under white noise at 10 dB SNR (slt_s02__snr10) the loud speech sat 12 dB over
+    // the gate and the mouth opened a third of the way on open vowels (vowel_open 0.04 against the clean
+    // copy's 0.34). The 1 dB floor only keeps the division finite (a file all at one level).
+    const double range = fit_range && gate > loud + params.gate_db ? std::clamp(loud - gate, 1.0, params.range_db) : params.range_db;
     std::vector<float> open(level.size());
     for (std::size_t i = 0; i < level.size(); ++i)
-        open[i] = static_cast<float>(std::clamp((level[i] - gate) / params.range_db, 0.0, 1.0));
+        open[i] = static_cast<float>(std::clamp((level[i] - gate) / range, 0.0, 1.0));
     return open;
 }
 
@@ -189,14 +197,13 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
     jaw.start_s = analysis.rms_db.start_s;
     jaw.step_s = analysis.rms_db.step_s;
     if (analysis.rms_db.values.empty()) return out;
-    const double sigma = params.smoothing_ms / 1000.0 / jaw.step_s;
     const BandLevels& bands = analysis.bands;
     const std::size_t n = analysis.rms_db.values.size();
     const bool acoustic = params.source == LipSyncSource::Acoustic && bands.mid_db.values.size() == n &&
                           bands.low_db.values.size() == n && bands.upper_db.values.size() == n && bands.high_db.values.size() == n;
     if (!acoustic) {
         std::vector<float> open = amplitude_open(analysis.rms_db.values, params);
-        open = gaussian_smooth(open, sigma);
+        open = gaussian_smooth(open, params.smoothing_ms / 1000.0 / jaw.step_s);
         apply_deadband(open, params.min_open);
         jaw.values = std::move(open);
         return out;
@@ -209,7 +216,7 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
     const double noise_floor_db = params.noise_percentile > 0.0
                                       ? percentile(analysis.rms_db.values, params.noise_percentile) + params.noise_gate_db
                                       : -1e9;
-    std::vector<float> open = amplitude_open(level, params, noise_floor_db);
+    std::vector<float> open = amplitude_open(level, params, noise_floor_db, true);
     // The 2-3 kHz and high bands' own noise floors (raw level at noise_percentile) plus noise_gate_db:
     // below them the band is noise, not speech.
     const double upper_noise_db = params.noise_percentile > 0.0
@@ -296,10 +303,17 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
         if (kind[i] != Frame::Closed) { ++i; continue; }
         std::size_t j = i + 1;
         while (j < n && (kind[j] == Frame::Closed || (j + 1 < n && kind[j + 1] == Frame::Closed))) ++j;
-        // Frame j is the first whose level came back; frame j - 1's window (the RMS window is 30 ms,
-        // the band levels' 20 ms) was still closed, so the burst is most likely half a hop after
-        // frame j's time, not at it.
-        const double release = jaw.time_at(j) + 0.5 * jaw.step_s;
+        // Frame j is the first whose level came back; frame j - 1's window was still closed. The band
+        // levels' window is two hops (frame j - 1's ends at frame j's time, frame j's a hop later): the
+        // release is most likely half a hop after frame j's time. A run whose last frame is under the
+        // gate ended on the RMS level, whose window (rms_window_s, 30 ms) reaches further: frame j - 1's
+        // ended half a window minus a hop after frame j's time, frame j's half a window after it, and the
+        // release lies between (10 ms after frame j's time, not 5: dev open_in_closure 0.1132 -> 0.1128,
+        // chatter 0.087 -> 0.085, six languages' closure 0.810 -> 0.832, mostly eSpeak's voiceless stops,
+        // whose phone starts at the burst).
+        const bool ends_silent = open[j - 1] <= 0.0f;
+        const double half_window = ends_silent ? std::max(0.5 * analysis.rms_window_s, jaw.step_s) : jaw.step_s;
+        const double release = jaw.time_at(j) + half_window - 0.5 * jaw.step_s;
         // A stop released with a burst that is loud in the high band was made by the tongue (/t d k g/:
         // alveolar and velar bursts are compact or high, a bilabial burst is weak with a falling
         // spectrum): the teeth come together, the lips stay apart. The burst's high band is measured
@@ -309,16 +323,35 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
         // AUC of bilabial against other 0.72 -> 0.76; six other languages 0.71 -> 0.76).
         // The burst is what follows the release before the vowel: the search stops at the first frame
         // whose first-formant band is back (the vowel, or a nasal's vowel with no burst at all).
+        auto burst_of = [&](std::size_t k) {
+            const double below = 10.0 * std::log10(std::pow(10.0, bv.low[k] / 10.0) + std::pow(10.0, bv.mid[k] / 10.0));
+            return static_cast<double>(bv.high[k]) - below;
+        };
         double burst = -1e9;
         for (std::size_t k = j; k < std::min(n, j + 3); ++k) {
             if (vowel_core[k] || mid_near[k] - bv.mid[k] < params.consonant_db) break;
-            const double below = 10.0 * std::log10(std::pow(10.0, bv.low[k] / 10.0) + std::pow(10.0, bv.mid[k] / 10.0));
-            burst = std::max(burst, static_cast<double>(bv.high[k]) - below);
+            burst = std::max(burst, burst_of(k));
+        }
+        bool lingual = burst >= params.lingual_burst_db;
+        // A weak burst, or one under noise, does not lift the level over the gate and stays inside the run
+        // (slt_s02's telephone and 10 dB SNR copies lost every /t d k/ burst that way, and the lips shut
+        // on them). It is looked for in the run's last RMS window (the frames whose window can reach the
+        // release), on frames where sound has come back (noise_gate_db over the run's quietest frame) and
+        // the high band is over its noise floor, at inside_burst_db: stricter than lingual_burst_db, as
+        // those frames are mostly closure (at -5 dB, eSpeak's Spanish and French /p/ and the clipped
+        // copy's /b/, at 2.5 to 3 dB, lost their closures; the masked tongue bursts measure 4.4-5.6 dB).
+        if (!lingual) {
+            float quietest = level[i];
+            for (std::size_t k = i; k < j; ++k) quietest = std::min(quietest, level[k]);
+            const auto window = static_cast<std::size_t>(std::ceil(analysis.rms_window_s / jaw.step_s - 1e-9));
+            for (std::size_t k = std::max(i + 1, j > window ? j - window : 0); k < j && !lingual; ++k)
+                lingual = level[k] >= quietest + params.noise_gate_db && bands.high_db.values[k] >= high_noise_db &&
+                          burst_of(k) >= params.inside_burst_db;
         }
         // A frame below the gate inside the run is a whole window of silence.
         bool silent = false;
         for (std::size_t k = i; k < j && !silent; ++k) silent = open[k] <= 0.0f;
-        runs.push_back({i, j, release, burst >= params.lingual_burst_db, silent});
+        runs.push_back({i, j, release, lingual, silent});
         i = j;
     }
     // A nasal before a stop is made at the stop's place (/nt nd ŋk mp/: nasal place assimilation, in
@@ -367,7 +400,11 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
         else
             open[i] = static_cast<float>(std::max<double>(open[i] * height[i], std::min<double>(open[i], params.consonant_open)));
     }
-    open = gaussian_smooth(open, sigma);
+    // Lighter smoothing than the paper's jaw (acoustic_smoothing_ms, 5 ms against smoothing_ms' 25): the
+    // jaw speed limit below already turns every jump into a ramp, and a 25 ms Gaussian blurred each
+    // consonant's dip into its vowels and each vowel's height into its consonants (dev corpus,
+    // docs/scheduler.md: open_in_closure 0.128 -> 0.113, chatter 0.098 -> 0.085, vowel_open 0.282 -> 0.301).
+    open = gaussian_smooth(open, params.acoustic_smoothing_ms / 1000.0 / jaw.step_s);
 
     const double close_s = params.close_ms / 1000.0, release_s = params.release_ms / 1000.0;
     shut_on_closures(open, jaw, closures, close_s, release_s);

@@ -2,7 +2,7 @@
 """Cross-validation of the acoustic lip sync's defaults on the dev corpus (issue 13).
 
 usage: scripts/cross_validate_lipsync.py EXE RIG PROFILE CORPUS_DIR [--folds K] [--extra DIR ...]
-                                         [--grid default|vowels|speaker|phones|none] [--jobs N]
+                                         [--grid default|vowels|speaker|phones|acoustic|none] [--jobs N]
                                          [--source acoustic|phonetic|transcript]
 
 Defaults tuned on the whole dev corpus scored much lower on a held-out set before, so the figures
@@ -64,6 +64,12 @@ GRIDS = {
     # The phone sources' own smoothing of their jaw targets (issue 13, phonetic and transcript).
     'phones': {
         'lipsync.phone_smoothing_ms': [4.0, 8.0, 12.0, 16.0, 20.0, 25.0],
+    },
+    # Issue 13's fourth round: the acoustic source's own jaw smoothing (the paper's 25 ms blurred its
+    # closures and vowel heights) and the burst test inside a closure run (40 dB: never lingual).
+    'acoustic': {
+        'lipsync.acoustic_smoothing_ms': [0.0, 5.0, 10.0, 25.0],
+        'lipsync.inside_burst_db': [2.0, 4.0, 6.0, 40.0],
     },
     'none': {},
 }

@@ -268,6 +268,68 @@ TEST_CASE("a bilabial murmur under steady noise still shuts the lips", "[schedul
                       [](const MouthEvent& e) { return e.shape == "PP" && e.release_s > 0.56 && e.peak_s < 0.64; }));
 }
 
+TEST_CASE("under noise that raises the gate, loud open vowels still open the mouth fully", "[schedule]") {
+    // /a/ and /i/ under white noise 12 dB below the vowels over the whole file: the noise floor lifts the
+    // gate to about 12 dB under the loud speech, and the acoustic source fits its level range to the span
+    // left (fit_range), so /a/ opens fully and /i/ stays apart from it. With the paper's fixed 30 dB range
+    // the /a/ opened only about a quarter of the way (0.27 here; slt_s02__snr10 of the dev corpus: vowel_open 0.04 against 0.34 clean).
+    Audio a;
+    a.sample_rate_hz = kSynthRate;
+    const std::vector<float> gap(static_cast<std::size_t>(0.3 * kSynthRate), 0.0f);
+    for (int k = 0; k < 3; ++k) {
+        append(a, gap, 0.0);
+        append(a, vowel(750.0, 1250.0, 0.25), 0.0);
+        append(a, gap, 0.0);
+        append(a, vowel(300.0, 2300.0, 0.25), 0.0);
+    }
+    append(a, gap, 0.0);
+    Random rng(33, "test-noise");
+    for (float& v : a.samples) v += static_cast<float>(0.025 * rng.uniform(-1.0, 1.0) * std::sqrt(3.0));
+    const SpeechAnalysis s = analyse(a);
+    REQUIRE(s.vowels.size() == 6);
+    const Contour jaw = schedule_jaw(s, LipSyncParams{});
+    for (std::size_t k = 0; k < s.vowels.size(); k += 2) {
+        INFO("vowel " << k << " /a/ " << jaw.sample(s.vowels[k].peak_s) << " /i/ " << jaw.sample(s.vowels[k + 1].peak_s));
+        CHECK(jaw.sample(s.vowels[k].peak_s) > 0.8f);
+        CHECK(jaw.sample(s.vowels[k + 1].peak_s) < 0.7f * jaw.sample(s.vowels[k].peak_s));
+    }
+    CHECK(jaw.sample(0.15) == 0.0f);  // the noise alone keeps the mouth shut
+}
+
+TEST_CASE("a tongue burst that stays under the gate keeps the lips apart, a weak lip burst does not", "[schedule]") {
+    // /ata/ and /apa/ with a 60 ms silent closure and a burst too weak to lift the level over the gate
+    // (-36 dB re the vowels): the closure run takes the burst in. Inside the run's last RMS window the
+    // burst is still weighed (inside_burst_db): a high /t/ burst keeps the lips apart (the teeth close),
+    // a low /p/ burst shuts them.
+    std::vector<float> high_burst = noise(0.015, 41);
+    for (int pass = 0; pass < 2; ++pass)
+        for (std::size_t i = high_burst.size() - 1; i > 0; --i) high_burst[i] -= high_burst[i - 1];
+    const std::vector<float> low_burst = resonated(noise(0.015, 42), {{300.0, 300.0}});
+    struct Case { const char* name; const std::vector<float>* burst; bool lips_shut; };
+    for (const Case c : {Case{"ata", &high_burst, false}, Case{"apa", &low_burst, true}}) {
+        INFO(c.name);
+        std::vector<float> stop(static_cast<std::size_t>(0.06 * kSynthRate), 0.0f);
+        Audio a = vcv(stop, 0.0);  // silence, /a/, 60 ms closure at 0.55 s, /a/, silence
+        // The burst's samples go at the end of the closure, scaled to -36 dB re the vowels.
+        Audio b;
+        b.sample_rate_hz = kSynthRate;
+        append(b, *c.burst, -36.0);
+        const auto at = static_cast<std::size_t>(0.595 * kSynthRate);  // 0.595-0.61 s, just before the vowel
+        for (std::size_t i = 0; i < b.samples.size(); ++i) a.samples[at + i] += b.samples[i];
+        const LipSync lips = schedule_lipsync(analyse(a), LipSyncParams{});
+        const bool pp = std::any_of(lips.consonants.begin(), lips.consonants.end(), [](const MouthEvent& e) {
+            return e.shape == "PP" && e.release_s > 0.56 && e.peak_s < 0.63;
+        });
+        CHECK(pp == c.lips_shut);
+        LipSyncParams never;
+        never.inside_burst_db = 40.0;  // the burst inside the run not weighed: both read as /p/
+        const LipSync without = schedule_lipsync(analyse(a), never);
+        CHECK(std::any_of(without.consonants.begin(), without.consonants.end(), [](const MouthEvent& e) {
+            return e.shape == "PP" && e.release_s > 0.56 && e.peak_s < 0.63;
+        }));
+    }
+}
+
 TEST_CASE("the jaw opens on sound and is exactly closed in silence", "[schedule]") {
     const Audio a = bursts(0.3, 0.5, 4);
     // The paper's amplitude jaw opens fully on a loud tone; the acoustic source hears a 200 Hz tone as a
@@ -860,8 +922,10 @@ TEST_CASE("Rhubarb cues: a closure is A, silence X, an open vowel D", "[schedule
 // Regression pins, not goals: the five figures of ../shared/corpus-dev/lipsync_score.py (the issue 13
 // scorer: mouth openness of the baked bundled character against the truth phones) on the DEV corpus,
 // measured when the acoustic lip sync's defaults were chosen, with a small margin. They catch a change
-// that makes lip sync worse; the issue's targets (closure >= 0.80, open_in_closure <= 0.12, chatter <=
-// 0.10, r >= 0.65, vowel_open >= 0.30) are not all met yet (docs/scheduler.md "Lip sync").
+// that makes lip sync worse. The issue's targets (closure >= 0.80, open_in_closure <= 0.12, chatter <=
+// 0.10, r >= 0.65, vowel_open >= 0.30) are met on the dev corpus and on its held-out folds
+// (scripts/cross_validate_lipsync.py, docs/scheduler.md "Lip sync"); the pins sit a little under them
+// where the measurement clears them.
 TEST_CASE("lip sync on the dev corpus: regression pins of lipsync_score.py", "[schedule][corpus]") {
     PROMANIM_REQUIRE_SHARED();
     PROMANIM_REQUIRE_TOOL("python3");
@@ -875,16 +939,16 @@ TEST_CASE("lip sync on the dev corpus: regression pins of lipsync_score.py", "[s
     const auto line = r.out.substr(r.out.rfind('{'));
     const auto s = nlohmann::json::parse(line);
     WARN("lipsync_score.py (dev corpus): " << line);
-    const double regression_pin_closure = 0.83, regression_pin_open_in_closure = 0.135, regression_pin_chatter = 0.14,
-                 regression_pin_r = 0.665, regression_pin_vowel_open = 0.25;
-    // Measured with the defaults chosen by scripts/cross_validate_lipsync.py (grid `speaker`; before:
-    // 0.815, 0.124, 0.120, 0.662, 0.235, and 0.815, 0.123, 0.125, 0.656, 0.208 before that; the
-    // paper's amplitude jaw: 0.148, 0.595, 0.003, 0.516, 0.016).
-    CHECK(s["closure"].get<double>() >= regression_pin_closure);                  // measured 0.852
-    CHECK(s["open_in_closure"].get<double>() <= regression_pin_open_in_closure);  // measured 0.124
-    CHECK(s["chatter"].get<double>() <= regression_pin_chatter);                  // measured 0.123
-    CHECK(s["r"].get<double>() >= regression_pin_r);                              // measured 0.682
-    CHECK(s["vowel_open"].get<double>() >= regression_pin_vowel_open);            // measured 0.268
+    const double regression_pin_closure = 0.83, regression_pin_open_in_closure = 0.12, regression_pin_chatter = 0.10,
+                 regression_pin_r = 0.68, regression_pin_vowel_open = 0.29;
+    // Measured with the defaults chosen by scripts/cross_validate_lipsync.py (grid `acoustic`; before:
+    // 0.852, 0.124, 0.123, 0.682, 0.268 (grid `speaker`), 0.815, 0.124, 0.120, 0.662, 0.235 and 0.815,
+    // 0.123, 0.125, 0.656, 0.208; the paper's amplitude jaw: 0.148, 0.595, 0.003, 0.516, 0.016).
+    CHECK(s["closure"].get<double>() >= regression_pin_closure);                  // measured 0.852 (69 of 81)
+    CHECK(s["open_in_closure"].get<double>() <= regression_pin_open_in_closure);  // measured 0.113
+    CHECK(s["chatter"].get<double>() <= regression_pin_chatter);                  // measured 0.084
+    CHECK(s["r"].get<double>() >= regression_pin_r);                              // measured 0.698
+    CHECK(s["vowel_open"].get<double>() >= regression_pin_vowel_open);            // measured 0.301
 }
 
 TEST_CASE("noise and a hum without speech keep the mouth shut", "[schedule]") {
@@ -1058,8 +1122,9 @@ TEST_CASE("pauses of the dev corpus keep the mouth shut and noise under speech o
 // Other languages (issue 13: the acoustic source is language independent). French, German and
 // Spanish sentences are synthesised by libespeak-ng with the phone truth from its own phoneme events
 // (scripts/espeak_phone_truth.py) and scored by lipsync_score.py like the dev corpus, against the
-// issue's goals (closure >= 0.80, chatter <= 0.15). These three languages meet them together;
-// Spanish (0.74) and Russian (0.73) alone do not yet (docs/scheduler.md "Lip sync"; the script makes all six).
+// issue's goals (closure >= 0.80, chatter <= 0.15). These three languages meet them together, and so
+// do all six; Spanish (0.74) and Russian (0.73) alone do not yet (docs/scheduler.md "Lip sync"; the
+// script makes all six).
 TEST_CASE("lip sync in other languages: espeak-ng speech with its phone truth", "[schedule][corpus]") {
     PROMANIM_REQUIRE_SHARED();
     PROMANIM_REQUIRE_TOOL("python3");
@@ -1079,6 +1144,6 @@ TEST_CASE("lip sync in other languages: espeak-ng speech with its phone truth", 
     WARN("lipsync_score.py (espeak-ng fr, de, es): " << s.dump());
     CHECK(s["files"].get<int>() == 12);
     CHECK(s["closures"].get<int>() >= 40);
-    CHECK(s["closure"].get<double>() >= 0.80);  // the issue's goal; measured 0.831 (54 of 65)
+    CHECK(s["closure"].get<double>() >= 0.80);  // the issue's goal; measured 0.846 (55 of 65)
     CHECK(s["chatter"].get<double>() <= 0.15);  // the issue's limit; measured 0.067
 }

@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Cross-validation of the acoustic lip sync's defaults on the dev corpus (issue 13).
 
-usage: scripts/cross_validate_lipsync.py EXE RIG PROFILE CORPUS_DIR [--folds K] [--extra DIR ...]
-                                         [--grid default|vowels|speaker|phones|acoustic|none] [--jobs N]
+usage: scripts/cross_validate_lipsync.py EXE RIG PROFILE CORPUS_DIR [--folds K] [--extra DIR ...] [--more DIR ...]
+                                         [--grid default|vowels|speaker|phones|acoustic|recognised|none] [--jobs N]
                                          [--source acoustic|phonetic|transcript]
 
 Defaults tuned on the whole dev corpus scored much lower on a held-out set before, so the figures
@@ -22,6 +22,11 @@ by how much each metric moves between reasonable settings, and the smallest marg
 --extra DIR adds a set scored the same way (e.g. other-language speech from
 scripts/espeak_phone_truth.py), part of the folds and of the objective with its own targets
 (closure >= 0.80, chatter <= 0.15: the issue's language-independence goal).
+
+--more DIR adds speech in the corpus's own language (US English) to the corpus itself: pooled with it
+in the `dev` rows and in the objective, against the source's own targets. Its copies of corpus
+utterances (scripts/make_dev_data.py's `hum_cards_001__reverb` is corpus-dev's `hum_cards_001`
+perturbed) fall in their original's fold, so nothing leaks.
 
 --source phonetic runs every file with `--lipsync phonetic`, --source transcript with `--transcript`
 (each file's truth `text`, as lipsync_score.py --text does); the objective then uses that source's
@@ -70,6 +75,10 @@ GRIDS = {
     'acoustic': {
         'lipsync.acoustic_smoothing_ms': [0.0, 5.0, 10.0, 25.0],
         'lipsync.inside_burst_db': [2.0, 4.0, 6.0, 40.0],
+    },
+    # The phonetic source's mix of the recognised vowels' heights into the acoustic jaw.
+    'recognised': {
+        'lipsync.recognised_vowel_weight': [0.0, 0.25, 0.5, 0.75, 1.0],
     },
     'none': {},
 }
@@ -183,6 +192,8 @@ def main(argv):
     files = files_of(corpus, 'dev')
     for d in extras:
         files += files_of(d, os.path.basename(os.path.normpath(d)))
+    for d in [opts[i + 1] for i, o in enumerate(opts) if o == '--more']:
+        files += files_of(d, 'dev')
     assign_folds(files, k)
     base = json.load(open(profile_path, encoding='utf-8'))
     keys = sorted(grid)

@@ -102,7 +102,7 @@ TEST_CASE("Phone lip sync: bilabials shut the jaw, vowels open it by height, /h/
     const SpeechAnalysis a = phone_speech(1.2, {{"SIL", 0.0, 0.2}, {"M", 0.2, 0.3}, {"AA", 0.3, 0.5}, {"HH", 0.5, 0.58},
                                                 {"IY", 0.58, 0.75}, {"B", 0.75, 0.83}, {"IY", 0.83, 1.0}, {"SIL", 1.0, 1.2}});
     LipSyncParams params;
-    params.source = LipSyncSource::Phonetic;
+    params.source = LipSyncSource::Transcript;  // the phone rules (the phonetic source mixes in only their vowels)
     const LipSync lips = schedule_lipsync(a, params);
     auto jaw = [&](double t) { return lips.jaw_open.values[static_cast<std::size_t>(std::lround(t / 0.01))]; };
     CHECK(jaw(0.1) == 0.0f);                 // pause
@@ -127,7 +127,7 @@ TEST_CASE("Phone lip sync: a consonant holds the teeth together over its middle,
     // that stretch; a single knot at the midpoint gave only a dip there, half way to the vowels 30 ms off it.
     const SpeechAnalysis a = phone_speech(1.0, {{"SIL", 0.0, 0.2}, {"AA", 0.2, 0.4}, {"S", 0.4, 0.52}, {"AA", 0.52, 0.72}, {"SIL", 0.72, 1.0}});
     LipSyncParams params;
-    params.source = LipSyncSource::Phonetic;
+    params.source = LipSyncSource::Transcript;  // the phone rules (the phonetic source mixes in only their vowels)
     const LipSync lips = schedule_lipsync(a, params);
     auto jaw = [&](double t) { return lips.jaw_open.values[static_cast<std::size_t>(std::lround(t / 0.01))]; };
     INFO("jaw at 0.43 " << jaw(0.43) << ", 0.46 " << jaw(0.46) << ", 0.49 " << jaw(0.49) << ", 0.3 " << jaw(0.3));
@@ -163,7 +163,7 @@ TEST_CASE("Phone lip sync: a vowel aligned over the quiet after it closes there,
 TEST_CASE("Phone lip sync: /k g ng y r/ hold the teeth-together jaw between open vowels", "[phones]") {
     const SpeechAnalysis a = phone_speech(1.0, {{"SIL", 0.0, 0.2}, {"AA", 0.2, 0.4}, {"K", 0.4, 0.52}, {"AA", 0.52, 0.72}, {"SIL", 0.72, 1.0}});
     LipSyncParams params;
-    params.source = LipSyncSource::Phonetic;
+    params.source = LipSyncSource::Transcript;  // the phone rules (the phonetic source mixes in only their vowels)
     const LipSync lips = schedule_lipsync(a, params);
     auto jaw = [&](double t) { return lips.jaw_open.values[static_cast<std::size_t>(std::lround(t / 0.01))]; };
     CHECK(jaw(0.3) > 0.8f);
@@ -421,7 +421,9 @@ TEST_CASE("Phonetic and transcript runs are byte-identical, whatever the thread 
 // phone_smoothing_ms and the silent-vowel rule were chosen (scripts/cross_validate_lipsync.py
 // --source transcript|phonetic --grid phones), with a small margin. The transcript source meets the
 // issue 13 targets (closure >= 0.95, open_in_closure <= 0.08, chatter <= 0.03, r >= 0.75, vowel_open
-// >= 0.40); the phonetic source does not (docs/scheduler.md "Lip-sync sources").
+// >= 0.40); the phonetic source does not (docs/scheduler.md "Lip-sync sources"). The phonetic pins
+// are those of the acoustic closures with the recognised vowels mixed in (recognised_vowel_weight,
+// --grid recognised).
 TEST_CASE("Phone lip sync on the dev corpus: regression pins of lipsync_score.py", "[phones][corpus]") {
     PROMANIM_REQUIRE_SHARED();
     PROMANIM_REQUIRE_TOOL("python3");
@@ -434,10 +436,11 @@ TEST_CASE("Phone lip sync on the dev corpus: regression pins of lipsync_score.py
         std::vector<std::string> args;
         double closure, open_in_closure, chatter, r, vowel_open;
     };
-    // Measured: transcript 0.951 / 0.053 / 0.014 / 0.776 / 0.433; phonetic 0.580 / 0.197 / 0.065 / 0.617 / 0.352
-    // (before this rule set: 0.951 / 0.052 / 0.008 / 0.716 / 0.425 and 0.556 / 0.206 / 0.063 / 0.579 / 0.315).
+    // Measured: transcript 0.951 / 0.053 / 0.014 / 0.776 / 0.433; phonetic 0.852 / 0.115 / 0.090 / 0.698 / 0.326
+    // (the recogniser's own phones: 0.580 / 0.197 / 0.065 / 0.617 / 0.352; before the transcript's rule
+    // set: 0.951 / 0.052 / 0.008 / 0.716 / 0.425 and 0.556 / 0.206 / 0.063 / 0.579 / 0.315).
     for (const Pin& pin : {Pin{"transcript", {"--text"}, 0.94, 0.07, 0.025, 0.76, 0.41},
-                           Pin{"phonetic", {"--args", "--lipsync phonetic"}, 0.55, 0.22, 0.08, 0.60, 0.33}}) {
+                           Pin{"phonetic", {"--args", "--lipsync phonetic"}, 0.83, 0.125, 0.10, 0.68, 0.31}}) {
         std::vector<std::string> cmd{"python3", scorer.string(), "promanim", PROMANIM_EXE, test::bundled_rig().string(),
                                      test::bundled_profile().string(), corpus.string()};
         cmd.insert(cmd.end(), pin.args.begin(), pin.args.end());

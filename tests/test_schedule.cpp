@@ -330,6 +330,38 @@ TEST_CASE("a tongue burst that stays under the gate keeps the lips apart, a weak
     }
 }
 
+TEST_CASE("the phonetic source keeps the acoustic closures and mixes in the recognised vowels' heights", "[schedule]") {
+    // /ama/ with two open /a/ vowels, and recognised phones that call the murmur /n/ and the vowels /iy/:
+    // the recogniser's place of articulation is not trusted (the lips still shut on the murmur the
+    // spectrum reads as /m/), its vowel identity is (the jaw closes part of the way towards /iy/, and
+    // the vowel's mouth shape is I).
+    const std::vector<float> murmur = resonated(pulses(0.09), {{250.0, 100.0}, {250.0, 100.0}});
+    SpeechAnalysis s = analyse(vcv(murmur, -6.0));
+    s.phones = {{"SIL", 0.0, 0.3}, {"IY", 0.3, 0.55}, {"N", 0.55, 0.64}, {"IY", 0.64, 0.89}, {"SIL", 0.89, s.duration_s}};
+    LipSyncParams phonetic;
+    phonetic.source = LipSyncSource::Phonetic;
+    const LipSync acoustic = schedule_lipsync(s, LipSyncParams{});
+    const LipSync mixed = schedule_lipsync(s, phonetic);
+    CHECK(closed_frames(mixed.jaw_open, 0.55, 0.64, 0.05f) >= 2);
+    CHECK(std::any_of(mixed.consonants.begin(), mixed.consonants.end(),
+                      [](const MouthEvent& e) { return e.shape == "PP" && e.release_s > 0.56 && e.peak_s < 0.64; }));
+    const float heard = acoustic.jaw_open.sample(0.42), recognised = mixed.jaw_open.sample(0.42);
+    INFO("mid-vowel jaw: acoustic " << heard << ", phonetic " << recognised);
+    CHECK(heard > 0.8f);
+    // Half way (recognised_vowel_weight 0.5) between the heard /a/ and an /iy/ (close_vowel_open).
+    CHECK(recognised == Approx(0.5 * (heard + phonetic.close_vowel_open)).margin(0.05));
+    CHECK(std::any_of(mixed.vowel_visemes.begin(), mixed.vowel_visemes.end(),
+                      [](const MouthEvent& e) { return e.shape == "I" && e.peak_s > 0.3 && e.release_s < 0.55; }));
+    // Weight 0: the acoustic jaw exactly; weight 1: the recognised height.
+    phonetic.recognised_vowel_weight = 0.0;
+    CHECK(schedule_lipsync(s, phonetic).jaw_open.values == acoustic.jaw_open.values);
+    phonetic.recognised_vowel_weight = 1.0;
+    CHECK(schedule_lipsync(s, phonetic).jaw_open.sample(0.42) == Approx(phonetic.close_vowel_open).margin(0.05));
+    // No recognised phones (a decoder that found nothing): the acoustic source.
+    s.phones.clear();
+    CHECK(schedule_lipsync(s, phonetic).jaw_open.values == acoustic.jaw_open.values);
+}
+
 TEST_CASE("the jaw opens on sound and is exactly closed in silence", "[schedule]") {
     const Audio a = bursts(0.3, 0.5, 4);
     // The paper's amplitude jaw opens fully on a loud tone; the acoustic source hears a 200 Hz tone as a

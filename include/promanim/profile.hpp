@@ -267,6 +267,8 @@ struct LipSyncParams {
     double lip_consonant_open = 0.1;  // phone sources: jaw openness on /f v/ (lip to teeth) and /w/ (rounded); [0, 0.5]
     double phone_smoothing_ms = 8.0;  // phone sources: Gaussian sigma over the phone targets (articulator inertia only:
                                       // the targets have no measurement jitter to smooth); [0, 500] ms
+    double recognised_vowel_weight = 0.5;  // phonetic source: share of the recognised vowel's height in the jaw over
+                                           // the acoustic one, on frames both hold open; [0, 1]
     // Transcript source: checks that the transcript is the recording's text, so another text falls back to
     // the phonetic source with a warning instead of moving the mouth to words that were not spoken.
     double transcript_vowel_ratio = 2.0;      // before aligning: the transcript's vowels and the detected ones (each + 2)

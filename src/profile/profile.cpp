@@ -473,6 +473,10 @@ std::vector<KeySpec> make_schema() {
     lips("phone_smoothing_ms", &LipSyncParams::phone_smoothing_ms, "ms", 0, 500,
          "phonetic and transcript sources: sigma of the zero-phase Gaussian over the phones' jaw targets (the acoustic "
          "jaw's smoothing_ms also smooths measurement jitter, which timed phones do not have)");
+    lips("recognised_vowel_weight", &LipSyncParams::recognised_vowel_weight, "", 0, 1,
+         "phonetic source: the jaw is the acoustic source's (its closures and consonants), and on frames of a recognised "
+         "vowel where both it and the recognised phones' jaw are open, this share of the phones' vowel height (by the "
+         "vowel's identity) is mixed in");
     lips("transcript_vowel_ratio", &LipSyncParams::transcript_vowel_ratio, "", 1.1, 10,
          "transcript source: the transcript's vowel count and the recording's detected vowels (each plus 2) may differ by at "
          "most this factor; a transcript outside it is not this recording's text and is not aligned (the run warns and "

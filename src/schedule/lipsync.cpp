@@ -28,6 +28,7 @@
 #include <cmath>
 #include <deque>
 
+#include "promanim/phones.hpp"
 #include "promanim/schedule.hpp"
 #include "schedule/mouth_curves.hpp"
 
@@ -189,9 +190,49 @@ void apply_deadband(std::vector<float>& open, double floor) {
 
 }  // namespace
 
+// The phonetic source: the acoustic source's jaw, closures and consonant shapes, with the recognised
+// vowels' identities. Pocketsphinx's allphone recognition hears vowels far better than places of
+// articulation: on the dev corpus it labels 29 of 81 true /p b m/ as /p b m/ (19 as /n l d/, 10 as
+// silence), so its own closures reached 0.58 of the bilabials where the spectrum reaches 0.85, and
+// vetoing the acoustic closures it calls /t d n l s k/ removed true closures as fast as false ones
+// (docs/scheduler.md "Lip-sync sources"). Its vowels, though, tell open from close better than F1 does
+// on a short vowel. So on frames of a recognised vowel where both jaws are open (above the consonant
+// jaw: not a closure, not a consonant the spectrum heard), recognised_vowel_weight of the phones' vowel
+// height is mixed in, and each vowel's mouth shape is the recognised vowel's viseme.
+namespace {
+LipSync fuse_recognised_vowels(const SpeechAnalysis& analysis, const LipSyncParams& params) {
+    LipSyncParams acoustic_params = params;
+    acoustic_params.source = LipSyncSource::Acoustic;
+    LipSync out = schedule_lipsync(analysis, acoustic_params);
+    if (analysis.phones.empty()) return out;
+    const LipSync phones = schedule_lipsync_phones(analysis, params);
+    out.vowel_visemes = phones.vowel_visemes;
+    std::vector<float>& jaw = out.jaw_open.values;
+    if (phones.jaw_open.values.size() != jaw.size() || params.recognised_vowel_weight <= 0.0) return out;
+    // The mix's weight per frame: recognised_vowel_weight inside a recognised vowel, 0 elsewhere,
+    // smoothed like the phone targets so it does not switch in one frame at a vowel's edge.
+    std::vector<float> weight(jaw.size(), 0.0f);
+    const Contour& grid = out.jaw_open;
+    for (const TimedPhone& p : analysis.phones) {
+        if (!is_vowel_phone(p.phone)) continue;
+        const double first = std::ceil((p.start_s - grid.start_s) / grid.step_s - 1e-9);
+        for (auto i = static_cast<std::size_t>(std::max(0.0, first)); i < jaw.size() && grid.time_at(i) < p.end_s; ++i)
+            weight[i] = static_cast<float>(params.recognised_vowel_weight);
+    }
+    weight = gaussian_smooth(weight, params.phone_smoothing_ms / 1000.0 / out.jaw_open.step_s);
+    const auto floor = static_cast<float>(params.consonant_open);
+    for (std::size_t i = 0; i < jaw.size(); ++i) {
+        const float recognised = phones.jaw_open.values[i];
+        if (jaw[i] > floor && recognised > floor) jaw[i] += weight[i] * (recognised - jaw[i]);
+    }
+    limit_speed(jaw, params.max_jaw_speed * out.jaw_open.step_s);
+    return out;
+}
+}  // namespace
+
 LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& params) {
-    if (params.source == LipSyncSource::Phonetic || params.source == LipSyncSource::Transcript)
-        return schedule_lipsync_phones(analysis, params);
+    if (params.source == LipSyncSource::Transcript) return schedule_lipsync_phones(analysis, params);
+    if (params.source == LipSyncSource::Phonetic) return fuse_recognised_vowels(analysis, params);
     LipSync out;
     Contour& jaw = out.jaw_open;
     jaw.start_s = analysis.rms_db.start_s;

@@ -1,6 +1,7 @@
-// Lip sync from timed phones (lip-sync sources `phonetic` and `transcript`, docs/scheduler.md
-// "Lip-sync sources"): the same jaw curve and mouth events as the acoustic source, but each phone says
-// what the mouth does instead of the spectrum guessing it:
+// Lip sync from timed phones (the `transcript` source; the `phonetic` source takes only the vowels'
+// heights and visemes from it, since recognised places of articulation are unreliable: lipsync.cpp,
+// docs/scheduler.md "Lip-sync sources"): the same jaw curve and mouth events as the acoustic source,
+// but each phone says what the mouth does instead of the spectrum guessing it:
 //   - /p b m/ shut the lips and the jaw (PP), the closure ending at the stop's release and held at
 //     least min_closure_ms, approached over close_ms (anticipation) and opened over release_ms;
 //   - /f v/ put the lower lip to the teeth (FF), /w/ rounds the lips (U), both on an almost closed jaw

@@ -284,6 +284,18 @@ window.referenceAt = (t, names) => { mixer.setTime(t); return window.__samplePos
     check(turn > 1.5, `head clip ${c.clip}: the page's head has turned ${turn.toFixed(1)} deg from ${c.start_s.toFixed(2)} s to its stroke ${c.stroke_s.toFixed(2)} s`);
   }
 
+  // A seek from outside the lanes (here a script; the audio's own controls alike) scrolls them so the
+  // playhead is in view while "follow the playhead" is on.
+  await page.evaluate(() => { document.getElementById('timeline').parentElement.scrollLeft = 0; });
+  const far = schedule.duration_s - 2;
+  await seekTo(far);
+  const inView = await page.evaluate(() => {
+    const head = document.getElementById('playhead').getBoundingClientRect();
+    const lanes = document.getElementById('timeline').parentElement.getBoundingClientRect();
+    return head.left >= lanes.left && head.right <= lanes.right;
+  });
+  check(inView, `after a seek to ${far.toFixed(1)} s the playhead is in view on the lanes`);
+
   // A click on the lanes seeks to the time under the pointer.
   await page.evaluate(() => { document.getElementById('timeline').parentElement.scrollLeft = 0; });
   const clickAt = 6.0;

@@ -138,7 +138,7 @@ const char* player_script() {
     review.shownTime = t;
     return x;
   }
-  // While playing, the lanes scroll so the playhead stays in view, a quarter from the left.
+  // While playing, and after a seek, the lanes scroll so the playhead stays in view, a quarter from the left.
   function keepInView(x) {
     if (!followBox.checked) return;
     const scale = svg.getBoundingClientRect().width / svg.viewBox.baseVal.width;
@@ -156,7 +156,9 @@ const char* player_script() {
     if (!looping) { looping = true; requestAnimationFrame(frame); }
   });
   audio.addEventListener("pause", function () { playButton.textContent = "\u25b6 play"; show(audio.currentTime); });
-  for (const name of ["seeked", "loadedmetadata", "ended"])
+  // A seek from outside the lanes (the audio's own controls, a script) may land off screen.
+  audio.addEventListener("seeked", function () { keepInView(show(audio.currentTime)); });
+  for (const name of ["loadedmetadata", "ended"])
     audio.addEventListener(name, function () { show(audio.currentTime); });
   audio.addEventListener("error", function () { clock.textContent = "this browser cannot play the page's Ogg Vorbis audio"; });
   playButton.addEventListener("click", function () {

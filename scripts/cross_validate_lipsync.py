@@ -2,7 +2,7 @@
 """Cross-validation of the acoustic lip sync's defaults on the dev corpus (issue 13).
 
 usage: scripts/cross_validate_lipsync.py EXE RIG PROFILE CORPUS_DIR [--folds K] [--extra DIR ...] [--more DIR ...]
-                                         [--grid default|vowels|speaker|phones|acoustic|recognised|none] [--jobs N]
+                                         [--grid default|vowels|speaker|phones|acoustic|recognised|snap|none] [--jobs N]
                                          [--source acoustic|phonetic|transcript]
 
 Defaults tuned on the whole dev corpus scored much lower on a held-out set before, so the figures
@@ -79,6 +79,10 @@ GRIDS = {
     # The phonetic source's mix of the recognised vowels' heights into the acoustic jaw.
     'recognised': {
         'lipsync.recognised_vowel_weight': [0.0, 0.25, 0.5, 0.75, 1.0],
+    },
+    # The transcript source's refinement of aligned bilabials by the acoustic closures near them.
+    'snap': {
+        'lipsync.closure_snap_ms': [0.0, 20.0, 30.0, 50.0],
     },
     'none': {},
 }

@@ -362,6 +362,32 @@ TEST_CASE("the phonetic source keeps the acoustic closures and mixes in the reco
     CHECK(schedule_lipsync(s, phonetic).jaw_open.values == acoustic.jaw_open.values);
 }
 
+TEST_CASE("closure_snap_ms: an aligned /m/ placed early takes the heard closure's span, a far one does not", "[schedule]") {
+    // /ama/ with the murmur at 0.55-0.64 s, and an alignment that put the /m/ 30 ms early (0.52-0.58 s).
+    const std::vector<float> murmur = resonated(pulses(0.09), {{250.0, 100.0}, {250.0, 100.0}});
+    SpeechAnalysis s = analyse(vcv(murmur, -6.0));
+    auto aligned = [&](double m_start, double m_end) {
+        s.phones = {{"SIL", 0.0, 0.3}, {"AA", 0.3, m_start}, {"M", m_start, m_end}, {"AA", m_end, 0.89}, {"SIL", 0.89, s.duration_s}};
+    };
+    aligned(0.52, 0.58);
+    LipSyncParams params;
+    params.source = LipSyncSource::Transcript;
+    const LipSync alone = schedule_lipsync(s, params);
+    params.closure_snap_ms = 30.0;
+    const LipSync snapped = schedule_lipsync(s, params);
+    INFO("jaw at 0.61 s: alignment alone " << alone.jaw_open.sample(0.61) << ", snapped " << snapped.jaw_open.sample(0.61));
+    CHECK(closed_frames(alone.jaw_open, 0.6, 0.64, 0.05f) == 0);  // the alignment alone reopens before the murmur ends
+    CHECK(closed_frames(snapped.jaw_open, 0.55, 0.64, 0.05f) >= 6);
+    CHECK(closed_frames(snapped.jaw_open, 0.52, 0.56, 0.05f) >= 2);  // the aligned closure is kept too
+    const auto pp = std::count_if(snapped.consonants.begin(), snapped.consonants.end(), [](const MouthEvent& e) { return e.shape == "PP"; });
+    CHECK(pp == 1);  // one lip closure, not two overlapping
+    // An /m/ aligned far from the heard closure (an /n/ read as /m/ elsewhere) takes nothing from it.
+    aligned(0.75, 0.8);
+    const LipSync far = schedule_lipsync(s, params);
+    params.closure_snap_ms = 0.0;
+    CHECK(far.jaw_open.values == schedule_lipsync(s, params).jaw_open.values);
+}
+
 TEST_CASE("the jaw opens on sound and is exactly closed in silence", "[schedule]") {
     const Audio a = bursts(0.3, 0.5, 4);
     // The paper's amplitude jaw opens fully on a loud tone; the acoustic source hears a 200 Hz tone as a

@@ -473,6 +473,10 @@ std::vector<KeySpec> make_schema() {
     lips("phone_smoothing_ms", &LipSyncParams::phone_smoothing_ms, "ms", 0, 500,
          "phonetic and transcript sources: sigma of the zero-phase Gaussian over the phones' jaw targets (the acoustic "
          "jaw's smoothing_ms also smooths measurement jitter, which timed phones do not have)");
+    lips("closure_snap_ms", &LipSyncParams::closure_snap_ms, "ms", 0, 200,
+         "transcript source: a lip closure the acoustic source hears within this of an aligned /p b m/ shuts the lips "
+         "over its own span too (the alignment's 10 ms frames and three-state phones place a short stop 20-40 ms off; "
+         "the closure's silence and burst place it); 0 = the alignment alone");
     lips("recognised_vowel_weight", &LipSyncParams::recognised_vowel_weight, "", 0, 1,
          "phonetic source: the jaw is the acoustic source's (its closures and consonants), and on frames of a recognised "
          "vowel where both it and the recognised phones' jaw are open, this share of the phones' vowel height (by the "

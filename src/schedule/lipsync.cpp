@@ -228,10 +228,61 @@ LipSync fuse_recognised_vowels(const SpeechAnalysis& analysis, const LipSyncPara
     limit_speed(jaw, params.max_jaw_speed * out.jaw_open.step_s);
     return out;
 }
+
+// The transcript source: the aligned phones' mouth, with each aligned /p b m/'s closure refined by the
+// acoustic source. Forced alignment steps in 10 ms frames through three HMM states a phone, so a 30-50 ms
+// stop lands 20-40 ms off (eSpeak's slower voices: the /p/ of "opened" aligned at 0.37-0.41 s against
+// 0.40-0.44 s), while the acoustic source times a closure by its silence and burst but cannot always
+// tell its place. Where an acoustic lip closure lies within closure_snap_ms of an aligned bilabial, the
+// lips are shut over the acoustic closure's span as well (the jaw the lower of the two there), and the
+// two PP events become one. Acoustic closures away from aligned bilabials are ignored: the transcript
+// says what was said. Off by default (closure_snap_ms 0): on the dev corpus and the generated English
+// set (174 files) it raises closure 0.928 -> 0.961 and lowers open_in_closure 0.057 -> 0.040, but costs
+// r 0.730 -> 0.727 and chatter 0.037 -> 0.043, and the declared cross-validation objective (the
+// smallest target margin, here r's) chose 0 in every fold (docs/scheduler.md "Lip-sync sources").
+LipSync snap_aligned_closures(const SpeechAnalysis& analysis, const LipSyncParams& params) {
+    LipSync out = schedule_lipsync_phones(analysis, params);
+    if (params.closure_snap_ms <= 0.0 || analysis.phones.empty()) return out;
+    LipSyncParams acoustic_params = params;
+    acoustic_params.source = LipSyncSource::Acoustic;
+    const LipSync heard = schedule_lipsync(analysis, acoustic_params);
+    std::vector<float>& jaw = out.jaw_open.values;
+    if (heard.jaw_open.values.size() != jaw.size()) return out;
+    const double snap = params.closure_snap_ms / 1000.0;
+    std::vector<std::pair<double, double>> bilabials;  // aligned /p b m/ spans, in time order
+    for (const TimedPhone& p : analysis.phones)
+        if (p.phone == "P" || p.phone == "B" || p.phone == "M") bilabials.emplace_back(p.start_s, p.end_s);
+    const Contour& grid = out.jaw_open;
+    std::size_t b = 0;
+    for (const MouthEvent& e : heard.consonants) {
+        if (e.shape != "PP") continue;
+        while (b < bilabials.size() && bilabials[b].second + snap < e.peak_s) ++b;
+        if (b == bilabials.size()) break;
+        if (bilabials[b].first - snap > e.release_s) continue;
+        const double first = std::ceil((e.start_s - grid.start_s) / grid.step_s - 1e-9);
+        for (auto i = static_cast<std::size_t>(std::max(0.0, first)); i < jaw.size() && grid.time_at(i) <= e.end_s; ++i)
+            jaw[i] = std::min(jaw[i], heard.jaw_open.values[i]);
+        // One PP event over both closures where they overlap, else the acoustic one beside it.
+        auto same = std::find_if(out.consonants.begin(), out.consonants.end(), [&](const MouthEvent& x) {
+            return x.shape == "PP" && x.start_s < e.end_s && e.start_s < x.end_s;
+        });
+        if (same == out.consonants.end()) {
+            out.consonants.push_back(e);
+            continue;
+        }
+        same->start_s = std::min(same->start_s, e.start_s);
+        same->peak_s = std::min(same->peak_s, e.peak_s);
+        same->release_s = std::max(same->release_s, e.release_s);
+        same->end_s = std::max(same->end_s, e.end_s);
+    }
+    std::stable_sort(out.consonants.begin(), out.consonants.end(),
+                     [](const MouthEvent& x, const MouthEvent& y) { return x.start_s < y.start_s; });
+    return out;
+}
 }  // namespace
 
 LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& params) {
-    if (params.source == LipSyncSource::Transcript) return schedule_lipsync_phones(analysis, params);
+    if (params.source == LipSyncSource::Transcript) return snap_aligned_closures(analysis, params);
     if (params.source == LipSyncSource::Phonetic) return fuse_recognised_vowels(analysis, params);
     LipSync out;
     Contour& jaw = out.jaw_open;

@@ -613,6 +613,88 @@ TEST_CASE("nucleus energy covers the loud stretch around the vowel, up to the ne
     analysis::measure_nucleus(two, 0, 1, x, rate, frames, 10.0);
     CHECK(two[0].nucleus_db == Approx(energy_of(0.185, 0.445)).margin(1e-9));
     CHECK(two[0].nucleus_db < vs[0].nucleus_db - 0.5);
+    // The span is kept (nucleus_onset_s / nucleus_offset_s, for the nucleus duration and F0).
+    CHECK(vs[0].nucleus_onset_s == Approx(0.185).margin(1.0 / rate));
+    CHECK(vs[0].nucleus_offset_s == Approx(0.515).margin(1.0 / rate));
+    CHECK(two[0].nucleus_offset_s == Approx(0.445).margin(1.0 / rate));
+    // Its F0 maximum: the largest voiced pitch frame whose centre is inside the span; none when unvoiced.
+    analysis::PitchTrack pitch;
+    pitch.f0_hz.step_s = 0.01;
+    pitch.f0_hz.values.assign(100, 0.0f);
+    for (std::size_t f = 0; f < 100; ++f) pitch.f0_hz.values[f] = static_cast<float>(100.0 + static_cast<double>(f));
+    pitch.f0_hz.values[50] = 300.0f;  // 0.50 s: inside 0.185-0.515 s, not inside 0.185-0.445 s
+    analysis::measure_nucleus_f0(two, pitch);
+    REQUIRE(two[0].nucleus_f0_max_hz);
+    CHECK(*two[0].nucleus_f0_max_hz == Approx(144.0));  // the frame at 0.44 s
+    analysis::measure_nucleus_f0(vs, pitch);
+    CHECK(*vs[0].nucleus_f0_max_hz == Approx(300.0));
+    for (float& f : pitch.f0_hz.values) f = 0.0f;
+    analysis::measure_nucleus_f0(vs, pitch);
+    CHECK_FALSE(vs[0].nucleus_f0_max_hz);
+}
+
+TEST_CASE("accent-score options: nucleus energy, nucleus duration and F0 above the declination line", "[analysis]") {
+    // Twelve vowels alike in every default feature, in one tone unit, their F0 minima falling 1 semitone
+    // per vowel (declination); nucleus level, nucleus length and F0 peak above the minimum alternate a
+    // little between odd and even vowels (a spread at rounding level would count as none). Every third
+    // vowel is marked by a much louder nucleus, a longer nucleus or a higher F0 peak over its nucleus.
+    // Each option (off by default, cross-validated: docs/analysis.md) raises the accent score of the
+    // vowels it marks above all others; off, the accent scores are all alike.
+    std::vector<Vowel> vs(12);
+    for (std::size_t i = 0; i < vs.size(); ++i) {
+        const double odd = static_cast<double>(i % 2);
+        vs[i].onset_s = 0.3 * static_cast<double>(i), vs[i].offset_s = vs[i].onset_s + 0.1;
+        vs[i].peak_s = vs[i].onset_s + 0.05;
+        vs[i].nucleus_onset_s = vs[i].onset_s - 0.02, vs[i].nucleus_offset_s = vs[i].offset_s + 0.02 + 0.01 * odd;
+        vs[i].intensity_db = vs[i].intensity_mean_db = -25.0;
+        vs[i].broadband_db = -20.0;
+        vs[i].nucleus_db = -20.0 + 0.5 * odd;
+        const double lo = 200.0 * std::exp2(-static_cast<double>(i) / 12.0);
+        vs[i].f0_min_hz = lo;
+        vs[i].f0_max_hz = vs[i].nucleus_f0_max_hz = lo * std::exp2((1.5 + odd) / 12.0);
+    }
+    for (int option = 0; option < 3; ++option) {
+        INFO("option " << option);
+        auto marked = vs;
+        for (std::size_t i = 0; i < marked.size(); i += 3) {
+            if (option == 0) marked[i].nucleus_db = -14.0;
+            if (option == 1) marked[i].nucleus_offset_s += 0.1;
+            if (option == 2) marked[i].nucleus_f0_max_hz = *marked[i].f0_min_hz * std::exp2(6.0 / 12.0);
+        }
+        ProminenceParams off;
+        off.pitch_weight = 0.0;  // the default pitch feature (F0 max of the vowel) is not marked
+        ProminenceParams on = off;
+        if (option == 0) on.nucleus_accent_weight = 2.0;
+        if (option == 1) on.nucleus_duration = true, on.duration_weight = 2.0;
+        if (option == 2) on.pitch_declination = true, on.pitch_weight = 2.0;
+        auto a = marked, b = marked;
+        analysis::tag_prominence(a, on);
+        analysis::tag_prominence(b, off);
+        double lowest_marked = 1e9, highest_other = -1e9;
+        for (std::size_t i = 0; i < a.size(); ++i) {
+            INFO("vowel " << i << " on " << a[i].prominence_score << " off " << b[i].prominence_score);
+            CHECK(b[i].prominence_score == Approx(b[0].prominence_score).margin(1e-9));
+            if (i % 3 == 0) lowest_marked = std::min(lowest_marked, a[i].prominence_score);
+            else highest_other = std::max(highest_other, a[i].prominence_score);
+        }
+        CHECK(lowest_marked > highest_other + 0.3);
+    }
+    // The declination line removes the fall: with F0 peaks a constant 2 semitones above the falling
+    // minima, F0 above the line is the same for every vowel (no promotion), while F0 against the
+    // neighbours (the default pitch feature) favours the early vowels.
+    auto flat = vs;
+    for (Vowel& v : flat) v.f0_max_hz = v.nucleus_f0_max_hz = *v.f0_min_hz * std::exp2(2.0 / 12.0);
+    ProminenceParams decl;
+    decl.pitch_declination = true;
+    decl.pitch_weight = 2.0;
+    auto c = flat;
+    analysis::tag_prominence(c, decl);
+    for (const Vowel& v : c) CHECK(v.prominence_score == Approx(c[0].prominence_score).margin(1e-9));
+    ProminenceParams nb;
+    nb.pitch_weight = 2.0;
+    auto d = flat;
+    analysis::tag_prominence(d, nb);
+    CHECK(d[1].prominence_score > d[10].prominence_score + 0.1);
 }
 
 TEST_CASE("stress-score features: nucleus energy and spectral emphasis order levels 0-2, not the accent score", "[analysis]") {

@@ -115,6 +115,12 @@ struct ProminenceParams {
     double nucleus_weight = 1.0;      // syllable-nucleus energy (Vowel::nucleus_db, utterance z); [0, 4]
     double nucleus_drop_db = 10.0;    // the nucleus is the stretch around the vowel's loudest frame within
                                       // this many dB of it (~8 kHz broadband level); [3, 30] dB
+    // Accent-score features (level 3), off unless cross-validation chooses them (docs/analysis.md):
+    double nucleus_accent_weight = 0.0;  // syllable-nucleus energy in the accent score too; [0, 4]
+    bool nucleus_duration = false;    // duration = the nucleus span's length instead of the vowel's
+    bool pitch_declination = false;   // pitch = F0 max over the nucleus minus the tone unit's declination
+                                      // line (least squares through its vowels' F0 minima) instead of F0
+                                      // max over the vowel minus its pitch_context_vowels neighbours'
     double emphasis_weight = 0.0;     // spectral emphasis (Vowel::emphasis_db, contrast with context_vowels
                                       // neighbours; Sluijter & van Heuven 1996), off: cross-validated
                                       // figures did not hold on human speech; [0, 4]
@@ -148,6 +154,9 @@ struct Vowel {
     double nucleus_db = 0.0;             // the same energy over the syllable nucleus: the stretch around the
                                          // vowel whose ~8 kHz broadband level stays within
                                          // prominence.nucleus_drop_db of its loudest frame, dB re 1 FS^2 s
+    double nucleus_onset_s = 0.0;        // the span nucleus_db covers (the vowel's own when not measured)
+    double nucleus_offset_s = 0.0;
+    std::optional<double> nucleus_f0_max_hz;  // F0 max over the pitch frames inside that span; empty if unvoiced
     std::optional<double> emphasis_db;   // spectral emphasis: energy above prominence.emphasis_hz minus
                                          // broadband_db over the same window, dB (<= 0); measured only when
                                          // prominence.emphasis_weight > 0 (a high-pass over every vowel), empty

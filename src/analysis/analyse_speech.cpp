@@ -131,6 +131,7 @@ SpeechAnalysis analyse_speech(const Audio& audio, const AnalysisParams& params, 
         measure_voice_quality(part, audio.samples, rate, pitch, params.voice);
         measure_formants(part, x1, rate1, params.formants);
     });
+    measure_nucleus_f0(out.vowels, pitch);
     tag_emotion(out.vowels);
     group_vowels(out, params.groups);  // first: prominence may normalise per locution group
     tag_prominence(out.vowels, params.prominence);

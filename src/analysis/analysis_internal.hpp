@@ -108,6 +108,8 @@ void measure_broadband(std::span<Vowel> vowels, const std::vector<float>& x, dou
 // drop_db of it, its Hann-windowed energy as broadband_db's. Reads the neighbours' peak_s only.
 void measure_nucleus(std::vector<Vowel>& vowels, std::size_t begin, std::size_t end, const std::vector<float>& x,
                      double rate, const EnvelopeParams& frames, double drop_db);
+// Vowel::nucleus_f0_max_hz: the F0 maximum over the pitch frames whose centre lies in the nucleus span.
+void measure_nucleus_f0(std::vector<Vowel>& vowels, const PitchTrack& pitch);
 
 // --- voice_quality.cpp: local jitter, local shimmer, HNR.
 void measure_voice_quality(std::span<Vowel> vowels, const std::vector<float>& x, double rate,

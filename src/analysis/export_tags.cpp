@@ -56,6 +56,8 @@ std::string to_json(const SpeechAnalysis& a, const std::string& name) {
           << ", \"f0_slope_st_per_s\": " << opt(v.f0_slope_st_per_s, 2)
           << ", \"intensity_db\": " << num(v.intensity_db, 2) << ", \"intensity_mean_db\": " << num(v.intensity_mean_db, 2)
           << ", \"broadband_db\": " << num(v.broadband_db, 2) << ", \"nucleus_db\": " << num(v.nucleus_db, 2)
+          << ", \"nucleus_onset\": " << num(v.nucleus_onset_s, 4) << ", \"nucleus_offset\": " << num(v.nucleus_offset_s, 4)
+          << ", \"nucleus_f0_max_hz\": " << opt(v.nucleus_f0_max_hz, 2)
           << ", \"emphasis_db\": " << opt(v.emphasis_db, 2)
           << ", \"jitter\": " << opt(v.jitter_local, 5) << ", \"shimmer\": " << opt(v.shimmer_local, 5)
           << ", \"hnr_db\": " << opt(v.hnr_db, 2) << ", \"activation\": " << num(v.activation, 3)

@@ -90,6 +90,40 @@ std::vector<double> robust_z_grouped(const std::vector<std::optional<double>>& x
     return z;
 }
 
+// F0 max over the syllable nucleus (semitones) minus the declination line of the vowel's tone unit at
+// its peak: the least-squares line through the tone unit's voiced vowels' F0 minima against their peak
+// times (the baseline an accent rises from, 't Hart, Collier & Cohen 1990; Terken 1991), their mean with
+// fewer than three. Missing for an unvoiced nucleus (the vowel's own F0 max stands in when the nucleus
+// has none but the vowel has) or a tone unit without a voiced vowel.
+std::vector<std::optional<double>> declination_contrast(const std::vector<Vowel>& vs) {
+    const auto st = [](double hz) { return 12.0 * std::log2(hz / 100.0); };
+    std::vector<std::optional<double>> out(vs.size());
+    for (std::size_t b = 0; b < vs.size();) {
+        std::size_t e = b + 1;
+        while (e < vs.size() && vs[e].tone_unit == vs[b].tone_unit) ++e;
+        double c = 0.0, t = 0.0, tt = 0.0, y = 0.0, ty = 0.0;
+        for (std::size_t i = b; i < e; ++i) {
+            if (!vs[i].f0_min_hz || *vs[i].f0_min_hz <= 0.0) continue;
+            const double ti = vs[i].peak_s, yi = st(*vs[i].f0_min_hz);
+            c += 1.0, t += ti, tt += ti * ti, y += yi, ty += ti * yi;
+        }
+        if (c > 0.0) {
+            double slope = 0.0, icpt = y / c;
+            const double den = c * tt - t * t;
+            if (c >= 3.0 && den > 1e-12 * c * c) {
+                slope = (c * ty - t * y) / den;
+                icpt = (y - slope * t) / c;
+            }
+            for (std::size_t i = b; i < e; ++i) {
+                const std::optional<double> f = vs[i].nucleus_f0_max_hz ? vs[i].nucleus_f0_max_hz : vs[i].f0_max_hz;
+                if (f && *f > 0.0) out[i] = st(*f) - (icpt + slope * vs[i].peak_s);
+            }
+        }
+        b = e;
+    }
+    return out;
+}
+
 void tag_prominence_combined(std::vector<Vowel>& vs, const ProminenceParams& p) {
     const std::size_t n = vs.size();
     const auto zscore = [&](const std::vector<std::optional<double>>& x) {
@@ -102,27 +136,30 @@ void tag_prominence_combined(std::vector<Vowel>& vs, const ProminenceParams& p) 
         peak[i] = vs[i].intensity_db;
         mean[i] = vs[i].intensity_mean_db;
         broadband[i] = vs[i].broadband_db;
-        dur[i] = std::log(std::max(1e-3, vs[i].duration_s()));
+        dur[i] = std::log(std::max(1e-3, p.nucleus_duration ? vs[i].nucleus_offset_s - vs[i].nucleus_onset_s
+                                                            : vs[i].duration_s()));
         if (vs[i].f0_max_hz && *vs[i].f0_max_hz > 0.0) pitch[i] = 12.0 * std::log2(*vs[i].f0_max_hz / 100.0);
         hnr[i] = vs[i].hnr_db;
     }
+    std::vector<std::optional<double>> pitch_feature = local_contrast(pitch, p.pitch_context_vowels);
+    if (p.pitch_declination) pitch_feature = declination_contrast(vs);
     const std::vector<double> zi = zscore(local_contrast(peak, p.context_vowels));
     const std::vector<double> zm = zscore(mean);
     const std::vector<double> zb = zscore(local_contrast(broadband, p.broadband_context_vowels));
     const std::vector<double> zn = zscore(step_contrast(mean, +1));
     const std::vector<double> zd = zscore(local_contrast(dur, p.context_vowels));
-    const std::vector<double> zp = zscore(local_contrast(pitch, p.pitch_context_vowels));
+    const std::vector<double> zp = zscore(pitch_feature);
     const std::vector<double> zh = zscore(hnr);
     const std::vector<double> zq = zscore(step_contrast(broadband, -1));
     const std::vector<double> zu = zscore(nucleus);
     const std::vector<double> zs = zscore(local_contrast(emphasis, p.context_vowels));
     const double wsum = p.intensity_weight + p.intensity_mean_weight + p.broadband_weight + p.next_contrast_weight +
-                        p.duration_weight + p.pitch_weight + p.voice_weight;
+                        p.duration_weight + p.pitch_weight + p.voice_weight + p.nucleus_accent_weight;
     const double stress_wsum = wsum + p.previous_contrast_weight + p.nucleus_weight + p.emphasis_weight;
     for (std::size_t i = 0; i < n; ++i) {
         const double sum = p.intensity_weight * zi[i] + p.intensity_mean_weight * zm[i] + p.broadband_weight * zb[i] +
                            p.next_contrast_weight * zn[i] + p.duration_weight * zd[i] + p.pitch_weight * zp[i] +
-                           p.voice_weight * zh[i];
+                           p.voice_weight * zh[i] + p.nucleus_accent_weight * zu[i];
         const double accent = wsum > 0.0 ? sum / wsum : 0.0;
         const double stress_sum = sum + p.previous_contrast_weight * zq[i] + p.nucleus_weight * zu[i] + p.emphasis_weight * zs[i];
         const double stress = stress_wsum > 0.0 ? stress_sum / stress_wsum : 0.0;

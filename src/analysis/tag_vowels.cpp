@@ -184,6 +184,8 @@ void measure_nucleus(std::vector<Vowel>& vowels, std::size_t begin, std::size_t 
     };
     for (std::size_t i = begin; i < end; ++i) {
         Vowel& v = vowels[i];
+        v.nucleus_onset_s = v.onset_s;
+        v.nucleus_offset_s = v.offset_s;
         if (n < 2 || last < 0) { v.nucleus_db = -150.0; continue; }
         // Frames strictly between the neighbouring vowels' peaks: a nucleus never takes in the next one.
         const double lo_t = i > 0 ? vowels[i - 1].peak_s : -1.0;
@@ -209,6 +211,25 @@ void measure_nucleus(std::vector<Vowel>& vowels, std::size_t begin, std::size_t 
         const auto sa = std::clamp<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(std::floor((static_cast<double>(s) - 0.5) * hop * rate)), 0, n);
         const auto sb = std::clamp<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(std::ceil((static_cast<double>(e) + 0.5) * hop * rate)), sa, n);
         v.nucleus_db = sb - sa < 2 ? -150.0 : energy_db(windowed_energy(x, sa, sb, rate, 0.0).all);
+        if (sb - sa >= 2) {
+            v.nucleus_onset_s = static_cast<double>(sa) / rate;
+            v.nucleus_offset_s = static_cast<double>(sb) / rate;
+        }
+    }
+}
+
+void measure_nucleus_f0(std::vector<Vowel>& vowels, const PitchTrack& pitch) {
+    for (auto& v : vowels) {
+        v.nucleus_f0_max_hz.reset();
+        if (pitch.f0_hz.values.empty()) continue;
+        const Contour& c = pitch.f0_hz;
+        // Frames whose centre lies inside the span (none when it is shorter than a hop: then no value).
+        const auto lo = std::max<std::ptrdiff_t>(0, static_cast<std::ptrdiff_t>(std::ceil((v.nucleus_onset_s - c.start_s) / c.step_s - 1e-9)));
+        const auto hi = std::min<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(c.values.size()) - 1,
+                                                 static_cast<std::ptrdiff_t>(std::floor((v.nucleus_offset_s - c.start_s) / c.step_s + 1e-9)));
+        double mx = 0.0;
+        for (std::ptrdiff_t i = lo; i <= hi; ++i) mx = std::max(mx, static_cast<double>(c.values[static_cast<std::size_t>(i)]));
+        if (mx > 0.0) v.nucleus_f0_max_hz = mx;
     }
 }
 

@@ -337,6 +337,16 @@ std::vector<KeySpec> make_schema() {
     num("analysis.prominence.nucleus_drop_db", [a](Profile& p) -> double& { return a(p).prominence.nucleus_drop_db; },
         "dB", 3, 30, "the syllable nucleus is the stretch around the vowel's loudest broadband frame (~8 kHz signal, "
         "envelope.hop_ms / window_ms frames) within this many dB of it, between the neighbouring vowels' peaks");
+    num("analysis.prominence.nucleus_accent_weight",
+        [a](Profile& p) -> double& { return a(p).prominence.nucleus_accent_weight; }, "", 0, 4,
+        "weight of the syllable nucleus's energy (nucleus_db) in the accent score that sets level 3 (it then counts in "
+        "the stress score too)");
+    boolean("analysis.prominence.nucleus_duration", [a](Profile& p) -> bool& { return a(p).prominence.nucleus_duration; },
+            "the duration feature is the syllable nucleus's length instead of the detected vowel's");
+    boolean("analysis.prominence.pitch_declination",
+            [a](Profile& p) -> bool& { return a(p).prominence.pitch_declination; },
+            "the pitch feature is the F0 peak over the syllable nucleus above the tone unit's declination line "
+            "(least squares through its vowels' F0 minima) instead of the vowel's F0 peak against its neighbours'");
     num("analysis.prominence.emphasis_weight", [a](Profile& p) -> double& { return a(p).prominence.emphasis_weight; },
         "", 0, 4, "weight of the spectral emphasis (emphasis_db against its context_vowels neighbours), in the stress "
         "score only; 0 = off (cross-validated, it did not hold on human speech)");

@@ -29,7 +29,8 @@ score.py's TOTAL). Objectives:
                    accents at 3 do not depend on them)
 Values go to promanim through a temporary profile of analysis.* keys (the analysis bench, one process
 for all files; the same loader as `promanim --profile`). Run time on the shared 2-core machine
-(198 files, 20 distinct analyses for the grid below): ~9 min, ~25 s per analysis of all files; with
+(198 files, 30 distinct analyses for the grid below): ~9 min, ~25 s per analysis of all files (27 s in all,
+cold, measured on 2026-12-25); with
 --cache and nothing changed, only the scoring (~1 min). `--grid none` scores the defaults only
 (held-out = dev+gen then, nothing is fitted).
 """

@@ -21,7 +21,10 @@ the nucleus, above the tone unit's declination line through its vowels' F0 minim
 neighbours); nsrc "mean" | "broadband" | "nucleus" (the level the next contrast compares); bsrc "vowel" |
 "nucleus" (the B feature's energy); H (HNR weight); TL (a penalty for a tone unit's last vowel);
 F1B (the broadband energy less this share of its within-file regression on log F1: intrinsic level);
-FA1, FA2 (level 3 at l3 - FA1 for a tone unit's first candidate, l3 + FA2 after it); stress-score-only
+FA1, FA2 (level 3 at l3 - FA1 for a tone unit's first candidate, l3 + FA2 after it); EA, EAL (spectral
+emphasis in the accent score, utterance z / against the neighbour each side; the tags carry emphasis_db
+only from a run with analysis.prominence.emphasis_weight > 0: --emphasis runs the bench so, the levels
+are re-computed here anyway); stress-score-only
 weights SNN (nucleus minus the next nucleus), SDN (nucleus duration), SQN (nucleus minus the previous
 nucleus), SPA (F0 max, utterance z), SD (vowel duration), SH (HNR).
 """
@@ -40,7 +43,7 @@ sys.path.insert(0, HERE)
 import cross_validate as cv  # noqa: E402
 
 DEFAULTS = dict(B=2.0, N=1.0, P=0.5, D=0.25, Q=1.0, U=1.0, l1=-0.2, l2=0.3, l3=0.55, UA=0.0, H=0.0, TL=0.0,
-                F1B=0.0, FA1=0.0, FA2=0.0, SNN=0.0, SDN=0.0, SQN=0.0, SPA=0.0, SD=0.0, SH=0.0,
+                F1B=0.0, FA1=0.0, FA2=0.0, EA=0.0, EAL=0.0, SNN=0.0, SDN=0.0, SQN=0.0, SPA=0.0, SD=0.0, SH=0.0,
                 dur="vowel", pitch="vowel", pctx=3, nsrc="mean", bsrc="vowel")
 # cross_validate.py's declared prominence and stress keys, in this script's names
 GRID = collections.OrderedDict([
@@ -152,6 +155,9 @@ def levels(vs, s):
                  (s["N"], robust_z(step({"mean": mean, "broadband": bb, "nucleus": nu}[s["nsrc"]], 1))),
                  (s["D"], zd), (s["P"], robust_z(pf)), (s["UA"], robust_z(nu)),
                  (s["H"], robust_z([v.get("hnr_db") for v in vs]))]
+    if s["EA"] or s["EAL"]:
+        em = [v.get("emphasis_db") for v in vs]
+        acc_terms += [(s["EA"], robust_z(em)), (s["EAL"], robust_z(local(em, 1)))]
     stress_terms = [(s["Q"], robust_z(step(bb, -1))), (s["U"], robust_z(nu)), (s["SNN"], robust_z(step(nu, 1))),
                     (s["SDN"], robust_z(local(nspan, 1))), (s["SQN"], robust_z(step(nu, -1))),
                     (s["SPA"], robust_z([st(v["f0_max_hz"]) if v.get("f0_max_hz") else None for v in vs])),
@@ -215,6 +221,7 @@ def main():
     ap.add_argument("--build", default=os.path.join(cv.ROOT, "build"))
     ap.add_argument("--dev", default="/work/shared/corpus-dev")
     ap.add_argument("--gen", default=os.path.join(cache, "promanim", "dev-data"))
+    ap.add_argument("--emphasis", action="store_true", help="measure emphasis_db in the bench run (EA, EAL)")
     ap.add_argument("variants", nargs="*", default=["{}"])
     a = ap.parse_args()
     score = cv.load_score(a.dev)
@@ -223,7 +230,12 @@ def main():
     if not a.tags:
         tmp = tempfile.mkdtemp(prefix="promanim-variants-")
         a.tags = os.path.join(tmp, "out")
-        subprocess.run([os.path.join(a.build, "bench", "promanim_analysis_bench"), "--out", a.tags] +
+        prof = []
+        if a.emphasis:
+            prof = ["--profile", os.path.join(tmp, "profile.json")]
+            with open(prof[1], "w") as f:
+                json.dump({"analysis": {"prominence": {"emphasis_weight": 0.001}}}, f)
+        subprocess.run([os.path.join(a.build, "bench", "promanim_analysis_bench")] + prof + ["--out", a.tags] +
                        [it.wav for it in items], check=True, stdout=subprocess.DEVNULL)
     try:
         runner = VariantRunner(score, items, a.tags)

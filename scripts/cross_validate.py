@@ -60,10 +60,10 @@ GRID = collections.OrderedDict([
     ("analysis.prominence.broadband_weight", ([1.5, 2.0, 2.5], "prominence")),
     ("analysis.prominence.next_contrast_weight", ([0.5, 1.0, 1.5], "prominence")),
     ("analysis.prominence.pitch_weight", ([0.25, 0.5, 1.0], "prominence")),
-    # Accent-score features (issue 15, third round; docs/analysis.md "Cross-validation"), 0 / false = off.
-    ("analysis.prominence.nucleus_accent_weight", ([0.0, 0.5, 1.0, 2.0], "prominence")),
-    ("analysis.prominence.nucleus_duration", ([False, True], "prominence")),
-    ("analysis.prominence.pitch_declination", ([False, True], "prominence")),
+    # The accent-score options of issue 15's third round (nucleus_accent_weight 0/0.5/1/2,
+    # nucleus_duration and pitch_declination false/true) were in this grid once: no fold chose them, so
+    # like per_locution_group and emphasis_weight they left it (five analyses a run); --set KEY=VALUE
+    # repeats them (docs/analysis.md "Cross-validation").
     # Stress-score-only keys: they move levels 0-2 and never level 3, so only the rank correlation sees
     # them (the "stress" objective); under the prominence objective's min() they would be invisible
     # whenever level-3 precision is the smaller term.

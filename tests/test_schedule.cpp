@@ -60,6 +60,15 @@ std::vector<float> noise(double dur, std::uint64_t seed) {
     return x;
 }
 
+// White noise tilted +12 dB/octave (two passes of first differences): frication or a tongue burst,
+// loud in the high band.
+std::vector<float> high_noise(double dur, std::uint64_t seed) {
+    std::vector<float> x = noise(dur, seed);
+    for (int pass = 0; pass < 2; ++pass)
+        for (std::size_t i = x.size() - 1; i > 0; --i) x[i] -= x[i - 1];
+    return x;
+}
+
 void append(Audio& a, std::vector<float> x, double level_db) {
     double e = 0.0;
     for (float v : x) e += double(v) * v;
@@ -136,9 +145,7 @@ TEST_CASE("lips shut on a voiced stop closure and a bilabial murmur even when th
 TEST_CASE("frication and an alveolar murmur bring the teeth together without shutting the lips", "[schedule]") {
     // /asa/: 100 ms of high-band noise 12 dB down; /ana/: murmur with energy at 2.2 kHz (the /n/
     // antiresonance sits higher than /m/'s, so its upper band stays).
-    std::vector<float> hiss = noise(0.1, 5);
-    for (int pass = 0; pass < 2; ++pass)  // first differences: a +12 dB/octave tilt to the high band
-        for (std::size_t i = hiss.size() - 1; i > 0; --i) hiss[i] -= hiss[i - 1];
+    const std::vector<float> hiss = high_noise(0.1, 5);
     const std::vector<float> alveolar = resonated(pulses(0.09), {{250.0, 100.0}, {2200.0, 200.0}});
     struct Case { const char* name; const std::vector<float>* x; double level_db; const char* shape; };
     for (const Case c : {Case{"asa", &hiss, -12.0, "SS"}, Case{"ana", &alveolar, -6.0, "nn"}}) {
@@ -228,9 +235,7 @@ TEST_CASE("a nasal before a tongue stop keeps the lips apart and before a lip st
     // a weak low burst (/p/) it is /mp/ and the lips shut.
     const std::vector<float> labial_murmur = resonated(pulses(0.06), {{250.0, 100.0}, {250.0, 100.0}});
     const std::vector<float> alveolar_murmur = resonated(pulses(0.03), {{250.0, 100.0}, {2200.0, 200.0}});
-    std::vector<float> high_burst = noise(0.015, 11);
-    for (int pass = 0; pass < 2; ++pass)
-        for (std::size_t i = high_burst.size() - 1; i > 0; --i) high_burst[i] -= high_burst[i - 1];
+    const std::vector<float> high_burst = high_noise(0.015, 11);
     const std::vector<float> low_burst = resonated(noise(0.015, 12), {{300.0, 300.0}});
     struct Case { const char* name; const std::vector<float>* burst; bool lips_shut; };
     for (const Case c : {Case{"anta", &high_burst, false}, Case{"ampa", &low_burst, true}}) {
@@ -301,9 +306,7 @@ TEST_CASE("a tongue burst that stays under the gate keeps the lips apart, a weak
     // (-36 dB re the vowels): the closure run takes the burst in. Inside the run's last RMS window the
     // burst is still weighed (inside_burst_db): a high /t/ burst keeps the lips apart (the teeth close),
     // a low /p/ burst shuts them.
-    std::vector<float> high_burst = noise(0.015, 41);
-    for (int pass = 0; pass < 2; ++pass)
-        for (std::size_t i = high_burst.size() - 1; i > 0; --i) high_burst[i] -= high_burst[i - 1];
+    const std::vector<float> high_burst = high_noise(0.015, 41);
     const std::vector<float> low_burst = resonated(noise(0.015, 42), {{300.0, 300.0}});
     struct Case { const char* name; const std::vector<float>* burst; bool lips_shut; };
     for (const Case c : {Case{"ata", &high_burst, false}, Case{"apa", &low_burst, true}}) {

@@ -190,6 +190,19 @@ void apply_deadband(std::vector<float>& open, double floor) {
 
 }  // namespace
 
+namespace {
+// The first frame of `grid` at or after time t (0 before the grid starts).
+std::size_t first_frame_from(const Contour& grid, double t) {
+    return static_cast<std::size_t>(std::max(0.0, std::ceil((t - grid.start_s) / grid.step_s - 1e-9)));
+}
+
+// The acoustic source's schedule, whatever source params name: what the phone sources refine.
+LipSync heard_lipsync(const SpeechAnalysis& analysis, LipSyncParams params) {
+    params.source = LipSyncSource::Acoustic;
+    return schedule_lipsync(analysis, params);
+}
+}  // namespace
+
 // The phonetic source: the acoustic source's jaw, closures and consonant shapes, with the recognised
 // vowels' identities. Pocketsphinx's allphone recognition hears vowels far better than places of
 // articulation: on the dev corpus it labels 29 of 81 true /p b m/ as /p b m/ (19 as /n l d/, 10 as
@@ -201,9 +214,7 @@ void apply_deadband(std::vector<float>& open, double floor) {
 // height is mixed in, and each vowel's mouth shape is the recognised vowel's viseme.
 namespace {
 LipSync fuse_recognised_vowels(const SpeechAnalysis& analysis, const LipSyncParams& params) {
-    LipSyncParams acoustic_params = params;
-    acoustic_params.source = LipSyncSource::Acoustic;
-    LipSync out = schedule_lipsync(analysis, acoustic_params);
+    LipSync out = heard_lipsync(analysis, params);
     if (analysis.phones.empty()) return out;
     const LipSync phones = schedule_lipsync_phones(analysis, params);
     out.vowel_visemes = phones.vowel_visemes;
@@ -215,8 +226,7 @@ LipSync fuse_recognised_vowels(const SpeechAnalysis& analysis, const LipSyncPara
     const Contour& grid = out.jaw_open;
     for (const TimedPhone& p : analysis.phones) {
         if (!is_vowel_phone(p.phone)) continue;
-        const double first = std::ceil((p.start_s - grid.start_s) / grid.step_s - 1e-9);
-        for (auto i = static_cast<std::size_t>(std::max(0.0, first)); i < jaw.size() && grid.time_at(i) < p.end_s; ++i)
+        for (std::size_t i = first_frame_from(grid, p.start_s); i < jaw.size() && grid.time_at(i) < p.end_s; ++i)
             weight[i] = static_cast<float>(params.recognised_vowel_weight);
     }
     weight = gaussian_smooth(weight, params.phone_smoothing_ms / 1000.0 / out.jaw_open.step_s);
@@ -243,9 +253,7 @@ LipSync fuse_recognised_vowels(const SpeechAnalysis& analysis, const LipSyncPara
 LipSync snap_aligned_closures(const SpeechAnalysis& analysis, const LipSyncParams& params) {
     LipSync out = schedule_lipsync_phones(analysis, params);
     if (params.closure_snap_ms <= 0.0 || analysis.phones.empty()) return out;
-    LipSyncParams acoustic_params = params;
-    acoustic_params.source = LipSyncSource::Acoustic;
-    const LipSync heard = schedule_lipsync(analysis, acoustic_params);
+    const LipSync heard = heard_lipsync(analysis, params);
     std::vector<float>& jaw = out.jaw_open.values;
     if (heard.jaw_open.values.size() != jaw.size()) return out;
     const double snap = params.closure_snap_ms / 1000.0;
@@ -259,8 +267,7 @@ LipSync snap_aligned_closures(const SpeechAnalysis& analysis, const LipSyncParam
         while (b < bilabials.size() && bilabials[b].second + snap < e.peak_s) ++b;
         if (b == bilabials.size()) break;
         if (bilabials[b].first - snap > e.release_s) continue;
-        const double first = std::ceil((e.start_s - grid.start_s) / grid.step_s - 1e-9);
-        for (auto i = static_cast<std::size_t>(std::max(0.0, first)); i < jaw.size() && grid.time_at(i) <= e.end_s; ++i)
+        for (std::size_t i = first_frame_from(grid, e.start_s); i < jaw.size() && grid.time_at(i) <= e.end_s; ++i)
             jaw[i] = std::min(jaw[i], heard.jaw_open.values[i]);
         // One PP event over both closures where they overlap, else the acoustic one beside it.
         auto same = std::find_if(out.consonants.begin(), out.consonants.end(), [&](const MouthEvent& x) {

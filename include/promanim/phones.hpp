@@ -55,6 +55,7 @@ std::vector<TimedPhone> align_transcript(const Audio& audio, const std::vector<s
 
 // Phone classes the lip sync needs, by ARPAbet name (upper case).
 bool is_vowel_phone(const std::string& phone);
+bool is_bilabial_phone(const std::string& phone);  // P B M: the lips shut
 bool is_arpabet_phone(const std::string& phone);  // one of CMUdict's 39, or SIL
 // eSpeak NG's ASCII phoneme mnemonics (en-us, as espeak_TextToPhonemes writes them, separated) to
 // ARPAbet; unknown ones are dropped.

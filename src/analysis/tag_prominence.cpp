@@ -141,8 +141,8 @@ void tag_prominence_combined(std::vector<Vowel>& vs, const ProminenceParams& p) 
         if (vs[i].f0_max_hz && *vs[i].f0_max_hz > 0.0) pitch[i] = 12.0 * std::log2(*vs[i].f0_max_hz / 100.0);
         hnr[i] = vs[i].hnr_db;
     }
-    std::vector<std::optional<double>> pitch_feature = local_contrast(pitch, p.pitch_context_vowels);
-    if (p.pitch_declination) pitch_feature = declination_contrast(vs);
+    const std::vector<std::optional<double>> pitch_feature =
+        p.pitch_declination ? declination_contrast(vs) : local_contrast(pitch, p.pitch_context_vowels);
     const std::vector<double> zi = zscore(local_contrast(peak, p.context_vowels));
     const std::vector<double> zm = zscore(mean);
     const std::vector<double> zb = zscore(local_contrast(broadband, p.broadband_context_vowels));

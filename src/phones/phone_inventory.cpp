@@ -42,6 +42,8 @@ const std::map<std::string, std::string>& espeak_table() {
 
 bool is_vowel_phone(const std::string& phone) { return in(phone, kVowels.data(), kVowels.data() + kVowels.size()); }
 
+bool is_bilabial_phone(const std::string& phone) { return phone == "P" || phone == "B" || phone == "M"; }
+
 bool is_arpabet_phone(const std::string& phone) {
     return phone == "SIL" || is_vowel_phone(phone) || in(phone, kConsonants.data(), kConsonants.data() + kConsonants.size());
 }

@@ -188,9 +188,6 @@ void apply_deadband(std::vector<float>& open, double floor) {
     }
 }
 
-}  // namespace
-
-namespace {
 // The first frame of `grid` at or after time t (0 before the grid starts).
 std::size_t first_frame_from(const Contour& grid, double t) {
     return static_cast<std::size_t>(std::max(0.0, std::ceil((t - grid.start_s) / grid.step_s - 1e-9)));
@@ -201,7 +198,6 @@ LipSync heard_lipsync(const SpeechAnalysis& analysis, LipSyncParams params) {
     params.source = LipSyncSource::Acoustic;
     return schedule_lipsync(analysis, params);
 }
-}  // namespace
 
 // The phonetic source: the acoustic source's jaw, closures and consonant shapes, with the recognised
 // vowels' identities. Pocketsphinx's allphone recognition hears vowels far better than places of
@@ -212,7 +208,6 @@ LipSync heard_lipsync(const SpeechAnalysis& analysis, LipSyncParams params) {
 // on a short vowel. So on frames of a recognised vowel where both jaws are open (above the consonant
 // jaw: not a closure, not a consonant the spectrum heard), recognised_vowel_weight of the phones' vowel
 // height is mixed in, and each vowel's mouth shape is the recognised vowel's viseme.
-namespace {
 LipSync fuse_recognised_vowels(const SpeechAnalysis& analysis, const LipSyncParams& params) {
     LipSync out = heard_lipsync(analysis, params);
     if (analysis.phones.empty()) return out;
@@ -259,7 +254,7 @@ LipSync snap_aligned_closures(const SpeechAnalysis& analysis, const LipSyncParam
     const double snap = params.closure_snap_ms / 1000.0;
     std::vector<std::pair<double, double>> bilabials;  // aligned /p b m/ spans, in time order
     for (const TimedPhone& p : analysis.phones)
-        if (p.phone == "P" || p.phone == "B" || p.phone == "M") bilabials.emplace_back(p.start_s, p.end_s);
+        if (is_bilabial_phone(p.phone)) bilabials.emplace_back(p.start_s, p.end_s);
     const Contour& grid = out.jaw_open;
     std::size_t b = 0;
     for (const MouthEvent& e : heard.consonants) {

@@ -45,7 +45,7 @@ enum class Kind { Silence, Bilabial, Labiodental, Rounded, Sibilant, Alveolar, B
 
 Kind kind_of(const std::string& p) {
     if (p == "SIL") return Kind::Silence;
-    if (p == "P" || p == "B" || p == "M") return Kind::Bilabial;
+    if (is_bilabial_phone(p)) return Kind::Bilabial;
     if (p == "F" || p == "V") return Kind::Labiodental;
     if (p == "W") return Kind::Rounded;
     if (p == "S" || p == "Z" || p == "SH" || p == "ZH" || p == "CH" || p == "JH" || p == "TH" || p == "DH") return Kind::Sibilant;

@@ -56,6 +56,8 @@ GRID = collections.OrderedDict([
     ("analysis.vowels.min_rise_db", ([2.0, 3.0, 4.0], "vowel")),
     ("analysis.vowels.onset_drop_db", ([3.5, 4.5, 5.5], "vowel")),
     ("analysis.vowels.min_voiced_fraction", ([0.3, 0.4, 0.5], "vowel")),
+    ("analysis.vowels.max_f0_deviation_st", ([0.0, 12.0, 18.0, 24.0], "vowel")),
+    ("analysis.vowels.f0_band_below_db", ([6.0, 12.0, 18.0], "vowel")),
     ("analysis.prominence.level3_k", ([0.45, 0.55, 0.65], "prominence")),
     ("analysis.prominence.broadband_weight", ([1.5, 2.0, 2.5], "prominence")),
     ("analysis.prominence.next_contrast_weight", ([0.5, 1.0, 1.5], "prominence")),

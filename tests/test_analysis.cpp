@@ -81,6 +81,57 @@ TEST_CASE("synthetic vowels are found with their onsets and F0", "[analysis]") {
     }
 }
 
+TEST_CASE("voicing check: a stop burst tracked near the pitch ceiling is not voicing with max_f0_deviation_st", "[analysis]") {
+    // Three intensity peaks (5 ms frames): two vowels voiced at ~110 Hz and, between them, a weak burst
+    // (14.5 dB under the reference level) the tracker "voices" at 520 Hz (27 semitones above the
+    // speaker; human /t/ and /k/ of the dev corpus).
+    Contour in;
+    in.step_s = 0.005;
+    const double peaks[] = {0.3, 0.6, 0.9};
+    double heights[] = {30.0, 12.0, 30.0};
+    auto contour = [&] {
+        in.values.assign(240, -70.0f);
+        for (std::size_t i = 0; i < in.values.size(); ++i)
+            for (int k = 0; k < 3; ++k) {
+                const double z = (in.time_at(i) - peaks[k]) / 0.03;
+                in.values[i] = std::max(in.values[i], static_cast<float>(-70.0 + heights[k] * std::exp(-0.5 * z * z)));
+            }
+    };
+    contour();
+    analysis::PitchTrack pitch;
+    pitch.f0_hz.step_s = 0.01;
+    pitch.f0_hz.values.assign(120, 0.0f);
+    for (std::size_t i = 0; i < pitch.f0_hz.values.size(); ++i) {
+        const double t = pitch.f0_hz.time_at(i);
+        if (std::abs(t - 0.3) < 0.08) pitch.f0_hz.values[i] = static_cast<float>(105.0 + 30.0 * (t - 0.22));  // a slight rise
+        if (std::abs(t - 0.9) < 0.08) pitch.f0_hz.values[i] = 115.0f;
+        if (std::abs(t - 0.6) < 0.04) pitch.f0_hz.values[i] = 520.0f;
+    }
+    pitch.strength.assign(pitch.f0_hz.values.size(), 0.7f);
+    VowelDetectParams p;
+    p.max_f0_deviation_st = 0.0;  // off: every voiced frame counts
+    const auto all = analysis::detect_vowels(in, pitch, p);
+    REQUIRE(all.size() == 3);
+    CHECK(std::abs(all[1].peak_s - 0.6) < 0.01);
+    for (double st : {12.0, 18.0, 24.0}) {
+        p.max_f0_deviation_st = st;
+        const auto kept = analysis::detect_vowels(in, pitch, p);
+        REQUIRE(kept.size() == 2);
+        CHECK(std::abs(kept[0].peak_s - 0.3) < 0.01);
+        CHECK(std::abs(kept[1].peak_s - 0.9) < 0.01);
+    }
+    p.max_f0_deviation_st = 30.0;  // 520 Hz is within 30 semitones of the median (~110 Hz): kept
+    CHECK(analysis::detect_vowels(in, pitch, p).size() == 3);
+    // As loud as the vowels, the same event is a vowel whose F0 the tracker got wrong (a clipped vowel
+    // tracked at 4 F0): not checked, unless f0_band_below_db is 0.
+    p.max_f0_deviation_st = 18.0;
+    heights[1] = 30.0;
+    contour();
+    CHECK(analysis::detect_vowels(in, pitch, p).size() == 3);
+    p.f0_band_below_db = 0.0;
+    CHECK(analysis::detect_vowels(in, pitch, p).size() == 2);
+}
+
 TEST_CASE("the streamed vowel-band intensity is the whole-file computation to the last bit", "[analysis]") {
     // analyse_speech never holds the ~4 kHz signal or its vowel band whole (docs/analysis.md "Speed");
     // the contour it streams must equal the straightforward chain, frame for frame and bit for bit, at
@@ -378,13 +429,13 @@ TEST_CASE("dev corpus scores (score.py) and F0 against Praat", "[analysis][corpu
         double dev, cross_validated, review_held_out;
     };
     const Pin pins[] = {
-        {"f1", 0.96, true, 0.97, 0.961, 0.948},
+        {"f1", 0.96, true, 0.969, 0.966, 0.948},
         {"onset_mae_ms", 16.8, false, 16.1, 16.7, 18.0},
         {"f0_median_cents", 10.0, false, 9.4, 9.7, 9.0},
         {"f0_gross_rate", 0.01, false, 0.0, 0.007, 0.005},
         {"p3_accented", 0.70, true, 0.73, 0.669, 0.658},
         {"r3_accented", 0.45, true, 0.51, 0.458, 0.476},
-        {"prom_spearman", 0.64, true, 0.668, 0.602, 0.643},
+        {"prom_spearman", 0.64, true, 0.667, 0.601, 0.643},
     };
     for (const Pin& p : pins) {
         const double value = tot[p.metric].get<double>();
@@ -394,8 +445,9 @@ TEST_CASE("dev corpus scores (score.py) and F0 against Praat", "[analysis][corpu
         CHECK((p.at_least ? value >= p.pin : value <= p.pin));
     }
     const auto by = nlohmann::json::parse(test::read_text(score_json))["by_source"];
-    // regression pins: dev 0.93 / 0.99, cross-validated 0.917 / 0.955, review's held-out 0.858 / 0.853
-    CHECK(by["human"]["f1"].get<double>() >= 0.92);
+    // regression pins: dev 0.982 / 0.99, cross-validated 0.971 / 0.963, review's held-out 0.858 / 0.853
+    // (the review's figures are from before max_f0_deviation_st)
+    CHECK(by["human"]["f1"].get<double>() >= 0.97);
     CHECK(by["degraded"]["f1"].get<double>() >= 0.97);
 }
 

@@ -55,6 +55,12 @@ struct VowelDetectParams {
     double onset_drop_db = 4.5;        // boundary refinement: onset/offset where the contour is this far
     double offset_drop_db = 4.5;       // below the peak (inside the derivative extrema); [0, 30] dB, 0 = off
     double min_voiced_fraction = 0.4;  // share of pitch frames in the vowel that must be voiced; [0, 1]
+    double max_f0_deviation_st = 18.0; // in that check a frame counts as voiced only with F0 within this many
+                                       // semitones of the median F0 of the file's voiced frames (a stop burst
+                                       // or aspiration tracked near the pitch ceiling is not voicing); [0, 48], 0 = off
+    double f0_band_below_db = 12.0;    // ... for events whose peak is more than this below the reference level
+                                       // only: a louder one is a vowel whose F0 the tracker got wrong (octave or
+                                       // harmonic jump, clipping); [0, 80] dB, 0 = every event
 };
 
 // Boersma (1993) autocorrelation pitch tracker; the same knobs as Praat's "To Pitch (ac)".

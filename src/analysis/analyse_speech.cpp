@@ -66,7 +66,8 @@ AnalysisParams paper_analysis_params() {
     p.vowels.min_dip_db = 0.0;
     p.vowels.onset_drop_db = 0.0;  // boundaries at the derivative extrema, as written
     p.vowels.offset_drop_db = 0.0;
-    p.vowels.min_voiced_fraction = 0.0;
+    p.vowels.min_voiced_fraction = 0.0;  // no voicing check (so max_f0_deviation_st does nothing either)
+    p.vowels.max_f0_deviation_st = 0.0;
     p.prominence.pitch_k = 1.0;
     p.prominence.intensity_k = 1.0;
     p.prominence.duration_k = 1.0;

@@ -11,8 +11,14 @@
 //     consonant), so the boundary moves inward to where the contour is onset_drop_db / offset_drop_db
 //     below the peak (0 keeps the extremum).
 //  4. min/max duration, then a voicing check: fricative and noise bursts that pass the band are unvoiced.
+//     With max_f0_deviation_st, a frame whose F0 is that far from the median F0 of the file's voiced
+//     frames does not count as voiced: the aperiodic burst or aspiration of a stop (human /t/, /k/) is
+//     often "voiced" by the tracker at 400-600 Hz, near its ceiling, two octaves above a male speaker.
+//     Only weak events are checked (peak more than f0_band_below_db under the reference level): a burst
+//     is weak in the vowel band, while a loud event at such an F0 is a vowel the tracker got wrong.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "analysis/analysis_internal.hpp"
 
@@ -62,6 +68,18 @@ std::vector<Vowel> detect_vowels(const Contour& in, const PitchTrack& pitch, con
         return m;
     };
     const double min_dur = p.min_duration_ms / 1000.0, max_dur = p.max_duration_ms / 1000.0;
+    // Plausible F0 band for the voicing check: [median / r, median * r] with r = 2^(deviation / 12).
+    double f0_lo = 0.0, f0_hi = std::numeric_limits<double>::infinity();
+    if (p.max_f0_deviation_st > 0.0) {
+        std::vector<float> voiced_f0;
+        for (const float f : pitch.f0_hz.values) if (f > 0.0f) voiced_f0.push_back(f);
+        if (!voiced_f0.empty()) {
+            const double med = percentile(std::move(voiced_f0), 0.5);
+            const double r = std::exp2(p.max_f0_deviation_st / 12.0);
+            f0_lo = med / r;
+            f0_hi = med * r;
+        }
+    }
     for (std::size_t k = 0; k < peaks.size(); ++k) {
         const std::size_t pk = peaks[k];
         const std::size_t lv = k == 0 ? argmin_range(0, pk) : argmin_range(peaks[k - 1], pk);
@@ -104,11 +122,15 @@ std::vector<Vowel> detect_vowels(const Contour& in, const PitchTrack& pitch, con
             t_on = std::max(t_on, t_off - max_dur);
         }
         if (p.min_voiced_fraction > 0.0 && !pitch.f0_hz.values.empty()) {
+            const bool band = p.f0_band_below_db <= 0.0 || I[pk] < ref - p.f0_band_below_db;  // weak: an F0 outside the band is no voicing
             const double ps = pitch.f0_hz.step_s;
             const auto a = static_cast<std::size_t>(std::max(0.0, std::ceil(t_on / ps)));
             const auto b = std::min(pitch.f0_hz.values.size() - 1, static_cast<std::size_t>(std::max(0.0, std::floor(t_off / ps))));
             std::size_t voiced = 0, total = 0;
-            for (std::size_t i = a; i <= b; ++i, ++total) voiced += pitch.f0_hz.values[i] > 0.0f ? 1 : 0;
+            for (std::size_t i = a; i <= b; ++i, ++total) {
+                const double f = pitch.f0_hz.values[i];
+                voiced += f > 0.0 && (!band || (f >= f0_lo && f <= f0_hi)) ? 1 : 0;
+            }
             if (total == 0 || static_cast<double>(voiced) < p.min_voiced_fraction * static_cast<double>(total)) continue;
         }
         Vowel v;

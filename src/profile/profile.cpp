@@ -263,6 +263,14 @@ std::vector<KeySpec> make_schema() {
     num("analysis.vowels.min_voiced_fraction",
         [a](Profile& p) -> double& { return a(p).vowels.min_voiced_fraction; }, "", 0, 1,
         "share of the vowel's pitch frames that must be voiced (removes noise and fricatives)");
+    num("analysis.vowels.max_f0_deviation_st",
+        [a](Profile& p) -> double& { return a(p).vowels.max_f0_deviation_st; }, "st", 0, 48,
+        "in the voicing check a pitch frame counts as voiced only with F0 within this many semitones of the median "
+        "F0 of the file's voiced frames (a stop burst or aspiration tracked near the pitch ceiling is not voicing); 0 = off");
+    num("analysis.vowels.f0_band_below_db", [a](Profile& p) -> double& { return a(p).vowels.f0_band_below_db; },
+        "dB", 0, 80,
+        "max_f0_deviation_st applies only to events whose peak is more than this below the file's reference level: "
+        "a louder one is a vowel whose F0 the tracker got wrong (octave or harmonic jump, clipping); 0 = every event");
     num("analysis.pitch.floor_hz", [a](Profile& p) -> double& { return a(p).pitch.floor_hz; }, "Hz", 30, 300,
         "lowest F0 searched (Boersma 1993, Praat's pitch floor)");
     num("analysis.pitch.ceiling_hz", [a](Profile& p) -> double& { return a(p).pitch.ceiling_hz; }, "Hz", 60, 1200,

@@ -2,7 +2,7 @@
 """Cross-validation of the acoustic lip sync's defaults on the dev corpus (issue 13).
 
 usage: scripts/cross_validate_lipsync.py EXE RIG PROFILE CORPUS_DIR [--folds K] [--extra DIR ...] [--more DIR ...]
-                                         [--grid default|vowels|speaker|phones|acoustic|recognised|snap|none] [--jobs N]
+                                         [--grid default|vowels|speaker|phones|acoustic|recognised|snap|gap|none] [--jobs N]
                                          [--source acoustic|phonetic|transcript]
 
 Defaults tuned on the whole dev corpus scored much lower on a held-out set before, so the figures
@@ -83,6 +83,13 @@ GRIDS = {
     # The transcript source's refinement of aligned bilabials by the acoustic closures near them.
     'snap': {
         'lipsync.closure_snap_ms': [0.0, 20.0, 30.0, 50.0],
+    },
+    # The broadband drop that makes a frame a stop closure (dev-tuned at 22 dB, not cross-validated
+    # before): noise, reverberation and voicing fill a closure, so beyond the dev corpus its drop is
+    # smaller. Tried with --more (the generated English files) and --extra (six languages), not kept:
+    # docs/scheduler.md "Beyond the dev corpus".
+    'gap': {
+        'lipsync.stop_gap_db': [14.0, 16.0, 19.0, 22.0],
     },
     'none': {},
 }

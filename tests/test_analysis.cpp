@@ -429,13 +429,13 @@ TEST_CASE("dev corpus scores (score.py) and F0 against Praat", "[analysis][corpu
         double dev, cross_validated, review_held_out;
     };
     const Pin pins[] = {
-        {"f1", 0.96, true, 0.969, 0.966, 0.948},
+        {"f1", 0.96, true, 0.969, 0.967, 0.948},
         {"onset_mae_ms", 16.8, false, 16.1, 16.7, 18.0},
         {"f0_median_cents", 10.0, false, 9.4, 9.7, 9.0},
         {"f0_gross_rate", 0.01, false, 0.0, 0.007, 0.005},
         {"p3_accented", 0.70, true, 0.73, 0.669, 0.658},
         {"r3_accented", 0.45, true, 0.51, 0.458, 0.476},
-        {"prom_spearman", 0.64, true, 0.667, 0.601, 0.643},
+        {"prom_spearman", 0.64, true, 0.667, 0.599, 0.643},
     };
     for (const Pin& p : pins) {
         const double value = tot[p.metric].get<double>();
@@ -445,7 +445,7 @@ TEST_CASE("dev corpus scores (score.py) and F0 against Praat", "[analysis][corpu
         CHECK((p.at_least ? value >= p.pin : value <= p.pin));
     }
     const auto by = nlohmann::json::parse(test::read_text(score_json))["by_source"];
-    // regression pins: dev 0.982 / 0.99, cross-validated 0.971 / 0.963, review's held-out 0.858 / 0.853
+    // regression pins: dev 0.982 / 0.99, cross-validated 0.971 / 0.965, review's held-out 0.858 / 0.853
     // (the review's figures are from before max_f0_deviation_st)
     CHECK(by["human"]["f1"].get<double>() >= 0.97);
     CHECK(by["degraded"]["f1"].get<double>() >= 0.97);

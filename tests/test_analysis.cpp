@@ -8,6 +8,7 @@
 #include <numbers>
 #include <random>
 #include <sstream>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 #include <unsupported/Eigen/FFT>
@@ -906,5 +907,33 @@ TEST_CASE("the analysis is the same on one thread and on several", "[analysis]")
         CHECK(many.f0_hz.values == one.f0_hz.values);
         CHECK(many.bands.low_db.values == one.bands.low_db.values);
         CHECK(many.bands.high_db.values == one.bands.high_db.values);
+    }
+}
+
+TEST_CASE("the pitch track is the same bits with helpers taking frames from the end", "[analysis]") {
+    const Audio audio = decode_audio(test::example_speech(), DecodeParams{});
+    const std::vector<float> x = analysis::decimate(audio.samples, 2);
+    const PitchParams p;
+    const analysis::PitchTrack alone = analysis::track_pitch(x, audio.sample_rate_hz / 2.0, p);
+    REQUIRE(alone.f0_hz.values.size() > 1000);  // many chunks of 128 frames
+    for (int helpers : {1, 3}) {
+        INFO(helpers << " helpers, started before the tracker");
+        analysis::PitchHelp help;
+        std::vector<std::thread> pool;
+        for (int h = 0; h < helpers; ++h) pool.emplace_back([&] { help.help(); });
+        const analysis::PitchTrack shared = analysis::track_pitch(x, audio.sample_rate_hz / 2.0, p, &help);
+        for (std::thread& t : pool) t.join();
+        CHECK(shared.f0_hz.values == alone.f0_hz.values);
+        CHECK(shared.strength == alone.strength);
+        help.help();  // after the tracker: returns at once
+    }
+    // A signal of one chunk, and none: the helpers return when the tracker does.
+    for (std::size_t n : {std::size_t{800}, std::size_t{0}}) {
+        const std::vector<float> part(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(n));
+        analysis::PitchHelp help;
+        std::thread helper([&] { help.help(); });
+        const analysis::PitchTrack shared = analysis::track_pitch(part, audio.sample_rate_hz / 2.0, p, &help);
+        helper.join();
+        CHECK(shared.f0_hz.values == analysis::track_pitch(part, audio.sample_rate_hz / 2.0, p).f0_hz.values);
     }
 }

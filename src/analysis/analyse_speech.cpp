@@ -8,6 +8,7 @@
 // formants and broadband energy read it around each vowel.
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <span>
 
 #include "analysis/analysis_internal.hpp"
@@ -99,26 +100,39 @@ SpeechAnalysis analyse_speech(const Audio& audio, const AnalysisParams& params, 
     const int d2 = std::max(1, static_cast<int>(std::floor(rate1 / (3.5 * band_top))));
     const double rate2 = rate1 / d2;
     // The four whole-file features read only the signals and write only their own contour, so they run
-    // side by side (docs/performance.md "Threads"), longest first: the pitch track is about as long as
-    // the other three together, so two threads finish in the time of the pitch track alone.
+    // side by side (docs/performance.md "Threads"), longest first. The pitch track is longer than the
+    // other three together: a thread that has finished them computes pitch frames from the end of the
+    // file (PitchHelp) until it meets the tracker, so two threads finish at about the same time.
     PitchTrack pitch;
+    PitchHelp pitch_help;
     const double want = std::max(1000, params.pitch.analysis_rate_hz);
-    run_tasks(threads, {
+    std::vector<std::function<void()>> tasks{
         [&] {
+            struct Closer {  // also when the pitch signal's decimation throws
+                PitchHelp& help;
+                ~Closer() { help.close(); }
+            } closer{pitch_help};
             if (want <= rate2 * 1.05) {  // a pitch rate near the vowel band's (not the default)
-                pitch = d2 > 1 ? track_pitch(decimate(x1, d2), rate2, params.pitch) : track_pitch(x1, rate2, params.pitch);
+                pitch = d2 > 1 ? track_pitch(decimate(x1, d2), rate2, params.pitch, &pitch_help)
+                               : track_pitch(x1, rate2, params.pitch, &pitch_help);
             } else if (want <= rate1 * 1.05) {
                 const int dp = std::max(1, static_cast<int>(std::floor(rate1 / want)));
-                pitch = dp > 1 ? track_pitch(decimate(x1, dp), rate1 / dp, params.pitch) : track_pitch(x1, rate1, params.pitch);
+                pitch = dp > 1 ? track_pitch(decimate(x1, dp), rate1 / dp, params.pitch, &pitch_help)
+                               : track_pitch(x1, rate1, params.pitch, &pitch_help);
             } else {
                 const int dp = std::max(1, static_cast<int>(std::floor(rate / want)));
-                pitch = track_pitch(decimate(audio.samples, dp), rate / dp, params.pitch);
+                pitch = track_pitch(decimate(audio.samples, dp), rate / dp, params.pitch, &pitch_help);
             }
         },
         [&] { out.bands = band_levels_db(x1, rate1, params.envelope.hop_ms / 1000.0, out.duration_s); },
         [&] { out.intensity_db = vowel_band_intensity(x1, d2, rate2, params); },
         [&] { out.rms_db = rms_envelope_db(audio, params.envelope); },
-    });
+    };
+    // Last in the list, so a thread helps only when no task of its own is left; at most one helper
+    // per thread beside the tracker, and no more than the few a chunk-sized share leaves worth it.
+    constexpr unsigned kMaxPitchHelpers = 15;
+    for (unsigned t = 1; t < std::min(threads, kMaxPitchHelpers + 1); ++t) tasks.emplace_back([&] { pitch_help.help(); });
+    run_tasks(threads, tasks);
     out.vowels = detect_vowels(out.intensity_db, pitch, params.vowels);
     tag_vowels(out.vowels, out.intensity_db, pitch);
     // Each vowel's own measures read the signals around it and write only that vowel.

@@ -4,6 +4,7 @@
 #include <complex>
 #include <cstddef>
 #include <functional>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -93,7 +94,31 @@ struct PitchTrack {
     Contour f0_hz;                // 0 where unvoiced
     std::vector<float> strength;  // normalised autocorrelation r of the chosen candidate (0 when unvoiced)
 };
-PitchTrack track_pitch(const std::vector<float>& x, double rate, const PitchParams& p);
+// Threads that have finished their own tasks compute the tracker's frame candidates (the
+// autocorrelations, most of its time) a chunk of frames at a time from the end of the file, while the
+// tracker works from the start and runs the Viterbi over both in order; they meet where their work
+// balances. A frame's candidates depend only on the signal and the parameters, so the track is the
+// same bits however the chunks were shared (docs/performance.md "Threads").
+class PitchHelp {
+public:
+    PitchHelp();
+    ~PitchHelp();
+    PitchHelp(const PitchHelp&) = delete;
+    PitchHelp& operator=(const PitchHelp&) = delete;
+    // Takes chunks from the end until none is left; returns at once when the tracker has finished
+    // (or has not started and then finishes). Waits for the tracker's set-up when it comes first.
+    void help();
+    // The tracker is done (or will not run): help() returns, and close() waits for chunks in hand.
+    // Called by track_pitch on every exit; the caller calls it too, in case track_pitch never ran.
+    void close();
+
+    struct State;
+    State& state() { return *s_; }
+
+private:
+    std::unique_ptr<State> s_;
+};
+PitchTrack track_pitch(const std::vector<float>& x, double rate, const PitchParams& p, PitchHelp* help = nullptr);
 
 // --- detect_vowels.cpp (section 2.1, Equation 1).
 std::vector<Vowel> detect_vowels(const Contour& intensity_db, const PitchTrack& pitch, const VowelDetectParams& p);

@@ -366,6 +366,19 @@ TEST_CASE("decode: channels are mixed to their mean", "[decode]") {
 
 TEST_CASE("decode: hand-made WAV files of each sample format", "[decode]") {
     TempDir dir;
+    SECTION("16-bit PCM: every value is v / 32768 exactly, as libsndfile's float read gives it") {
+        const fs::path file = dir / "pcm16_all.wav";
+        std::vector<float> s;
+        for (int v = -32767; v <= 32767; ++v) s.push_back(static_cast<float>(v) / 32767.0f);
+        for (int v : {5, -7, 32767}) s.push_back(static_cast<float>(v) / 32767.0f);  // not a multiple of 8
+        write_bytes(file, make_wav({WavFormat::Pcm16, 16000, 1}, s));
+        const Audio a = promanim::decode_audio(file, DecodeParams{});
+        REQUIRE(a.samples.size() == s.size());
+        std::size_t wrong = 0;
+        for (std::size_t i = 0; i < s.size(); ++i)
+            wrong += a.samples[i] != static_cast<float>(std::lround(static_cast<double>(s[i]) * 32767.0)) * (1.0f / 32768.0f);
+        CHECK(wrong == 0);
+    }
     SECTION("16-bit PCM at the analysis rate: samples pass through unchanged") {
         const fs::path file = dir / "pcm16_16k.wav";
         const auto s = sine(1000, 0.5, 16000, 1.0);
@@ -533,6 +546,14 @@ TEST_CASE("decode: error matrix", "[decode]") {
         write_bytes(dir / "pim.wav", glb);
         const auto msg = expect_audio_error(dir / "pim.wav", "GLB");
         CHECK(msg.find("--rig") != std::string::npos);
+    }
+    SECTION("float WAV with a NaN in the last, partial block of the finite check") {
+        auto s = sine(1000, 0.5, 16000, 0.5);
+        s[s.size() - 3] = -std::numeric_limits<float>::quiet_NaN();
+        s[s.size() - 2] = std::numeric_limits<float>::infinity();
+        write_bytes(dir / "nan_end.wav", make_wav({WavFormat::Float32, 16000, 1}, s));
+        const auto msg = expect_audio_error(dir / "nan_end.wav", "NaN");
+        CHECK(msg.find("sample frame " + std::to_string(s.size() - 3)) != std::string::npos);
     }
     SECTION("float WAV with a NaN names the sample index and time") {
         auto s = sine(1000, 0.5, 16000, 0.5);

@@ -179,6 +179,48 @@ bool is_uncompressed(int subtype) {
     }
 }
 
+// Index of the first NaN or infinite value of v[0..n), or n. A float is finite unless its exponent bits
+// are all ones; the scan takes the largest |bits| of each block of 256 in four lanes (the compiler's
+// vector loop, no branch per value) and looks for the value only in a block that has one.
+std::size_t first_non_finite(const float* v, std::size_t n) {
+    typedef std::uint32_t Bits __attribute__((vector_size(16)));
+    constexpr std::uint32_t kExponent = 0x7f800000u;
+    constexpr std::size_t kBlock = 256;
+    auto scan = [&](std::size_t begin, std::size_t end) {
+        for (std::size_t i = begin; i < end; ++i)
+            if (!std::isfinite(v[i])) return i;
+        return end;
+    };
+    std::size_t i = 0;
+    for (; i + kBlock <= n; i += kBlock) {
+        Bits top{};
+        for (std::size_t k = 0; k < kBlock; k += 4) {
+            Bits b;
+            std::memcpy(&b, v + i + k, sizeof b);
+            b &= 0x7fffffffu;
+            top = b > top ? b : top;
+        }
+        if (std::max(std::max(top[0], top[1]), std::max(top[2], top[3])) >= kExponent) return scan(i, i + kBlock);
+    }
+    return scan(i, n);
+}
+
+// v[i] * (1 / 0x8000) as libsndfile's float read of 16-bit PCM computes it (exact in float), eight
+// values at a time in vector registers (plain SSE2 / NEON through the compiler's vector extensions).
+void shorts_to_floats(const short* v, std::size_t n, float* out) {
+    typedef short Short8 __attribute__((vector_size(16)));
+    typedef float Float8 __attribute__((vector_size(32)));
+    constexpr float kScale = 1.0f / 32768.0f;
+    std::size_t i = 0;
+    for (; i + 8 <= n; i += 8) {
+        Short8 s;
+        std::memcpy(&s, v + i, sizeof s);
+        const Float8 f = __builtin_convertvector(s, Float8) * kScale;
+        std::memcpy(out + i, &f, sizeof f);
+    }
+    for (; i < n; ++i) out[i] = static_cast<float>(v[i]) * kScale;
+}
+
 void check_rates(int from_hz, int to_hz) {
     if (from_hz <= 0 || to_hz <= 0 ||
         src_is_valid_ratio(static_cast<double>(to_hz) / from_hz) == 0)
@@ -352,6 +394,10 @@ Audio decode_audio(const std::filesystem::path& path, const DecodeParams& params
     // Mono at the analysis rate (the usual speech file): read straight into the samples, as far as the
     // room reserved from the header goes (so a short last block never reallocates the whole file).
     sf_count_t frames_read = 0;
+    const int subtype = info.format & SF_FORMAT_SUBMASK;
+    const bool integer_pcm = is_uncompressed(subtype) && subtype != SF_FORMAT_FLOAT && subtype != SF_FORMAT_DOUBLE;
+    const bool pcm16 = subtype == SF_FORMAT_PCM_16;
+    std::vector<short> shorts(pcm16 && channels == 1 ? static_cast<std::size_t>(block_frames) : 0);
     for (;;) {
         const auto room = static_cast<sf_count_t>(audio.samples.capacity() - audio.samples.size());
         const sf_count_t in_place = channels == 1 && rs.passthrough() ? std::min(room, block_frames) : 0;
@@ -360,7 +406,15 @@ Audio decode_audio(const std::filesystem::path& path, const DecodeParams& params
             audio.samples.resize(audio.samples.size() + static_cast<std::size_t>(in_place));
             dst = audio.samples.data() + (audio.samples.size() - static_cast<std::size_t>(in_place));
         }
-        const sf_count_t got = sf_readf_float(snd.get(), dst, in_place > 0 ? in_place : block_frames);
+        sf_count_t got = 0;
+        if (in_place > 0 && pcm16) {
+            // 16-bit PCM: libsndfile's float read is each short times 1 / 0x8000 (exact in float), done
+            // here in a loop the compiler vectorises instead of libsndfile's scalar one.
+            got = sf_readf_short(snd.get(), shorts.data(), in_place);
+            shorts_to_floats(shorts.data(), static_cast<std::size_t>(std::max<sf_count_t>(got, 0)), dst);
+        } else {
+            got = sf_readf_float(snd.get(), dst, in_place > 0 ? in_place : block_frames);
+        }
         if (in_place > 0)
             audio.samples.resize(audio.samples.size() - static_cast<std::size_t>(in_place - std::max<sf_count_t>(got, 0)));
         if (got <= 0) break;
@@ -369,8 +423,10 @@ Audio decode_audio(const std::filesystem::path& path, const DecodeParams& params
                            std::to_string(frames_read + got) + " frames read so far at " +
                            std::to_string(info.samplerate) + " Hz), " + limit_text);
         const auto n = static_cast<std::size_t>(got) * channels;
-        for (std::size_t i = 0; i < n; ++i) {
-            if (!std::isfinite(dst[i])) {
+        // Integer PCM converts to finite floats only; float and compressed data are checked.
+        if (!integer_pcm) {
+            const std::size_t i = first_non_finite(dst, n);
+            if (i < n) {
                 const auto frame = frames_read + static_cast<sf_count_t>(i / channels);
                 fail(path, std::string("sample frame ") + std::to_string(frame) + " (channel " +
                                std::to_string(i % channels) + ", at " +

@@ -3,24 +3,74 @@
 // std::to_chars with fixed precision: independent of the locale and byte-identical across runs.
 #include <charconv>
 #include <cmath>
-#include <sstream>
+#include <string_view>
+#include <type_traits>
 
 #include "promanim/analysis.hpp"
 
 namespace promanim {
 
 namespace {
-std::string num(double x, int precision) {
-    if (!std::isfinite(x)) return "null";
-    char buf[64];
-    auto r = std::to_chars(buf, buf + sizeof buf, x, std::chars_format::fixed, precision);
-    std::string s(buf, r.ptr);
-    if (s == "-0" || s.find_first_not_of("-0.") == std::string::npos) s = precision > 0 ? "0." + std::string(static_cast<std::size_t>(precision), '0') : "0";
-    return s;
-}
-std::string opt(const std::optional<double>& x, int precision, const char* none = "null") {
-    return x ? num(*x, precision) : std::string(none);
-}
+// A number with fixed decimals through std::to_chars, "null" when not finite, and a negative zero (or a
+// value that rounds to zero) written as 0.000...
+struct Num {
+    double x;
+    int precision;
+};
+Num num(double x, int precision) { return {x, precision}; }
+// An optional number, or `none` when empty.
+struct Opt {
+    const std::optional<double>& x;
+    int precision;
+    const char* none;
+};
+Opt opt(const std::optional<double>& x, int precision, const char* none = "null") { return {x, precision, none}; }
+
+// What std::ostringstream did here, appending to one string: no locale, no virtual calls, no copy of
+// the whole text at the end. Integers as std::to_chars writes them (the classic locale's digits).
+class Text {
+public:
+    explicit Text(std::size_t reserve = 0) { s_.reserve(reserve); }
+    Text& operator<<(const char* v) {
+        s_ += v;
+        return *this;
+    }
+    Text& operator<<(const std::string& v) {
+        s_ += v;
+        return *this;
+    }
+    Text& operator<<(char v) {
+        s_ += v;
+        return *this;
+    }
+    template <class T>
+        requires(std::is_integral_v<T> && !std::is_same_v<T, char> && !std::is_same_v<T, bool>)
+    Text& operator<<(T v) {
+        char buf[24];
+        const auto r = std::to_chars(buf, buf + sizeof buf, v);
+        s_.append(buf, r.ptr);
+        return *this;
+    }
+    Text& operator<<(const Num& n) {
+        if (!std::isfinite(n.x)) return *this << "null";
+        char buf[64];
+        const auto r = std::to_chars(buf, buf + sizeof buf, n.x, std::chars_format::fixed, n.precision);
+        const std::string_view v(buf, static_cast<std::size_t>(r.ptr - buf));
+        if (v == "-0" || v.find_first_not_of("-0.") == std::string_view::npos) {
+            s_ += '0';
+            if (n.precision > 0) s_.append(1, '.').append(static_cast<std::size_t>(n.precision), '0');
+        } else {
+            s_.append(v);
+        }
+        return *this;
+    }
+    Text& operator<<(const Opt& o) { return o.x ? *this << num(*o.x, o.precision) : *this << o.none; }
+    std::string str() && { return std::move(s_); }
+
+private:
+    std::string s_;
+};
+
 std::string quoted(const std::string& s) {
     std::string o = "\"";
     for (char c : s) {
@@ -33,17 +83,26 @@ std::string quoted(const std::string& s) {
     }
     return o + "\"";
 }
-std::string contour_json(const Contour& c, int precision, bool zero_is_null) {
-    std::string o = "{\"start\": " + num(c.start_s, 4) + ", \"step\": " + num(c.step_s, 4) + ", \"values\": [";
-    for (std::size_t i = 0; i < c.values.size(); ++i) {
-        if (i) o += ", ";
-        o += zero_is_null && c.values[i] <= 0.0f ? std::string("null") : num(c.values[i], precision);
+struct ContourJson {
+    const Contour& c;
+    int precision;
+    bool zero_is_null;
+};
+Text& operator<<(Text& o, const ContourJson& j) {
+    o << "{\"start\": " << num(j.c.start_s, 4) << ", \"step\": " << num(j.c.step_s, 4) << ", \"values\": [";
+    for (std::size_t i = 0; i < j.c.values.size(); ++i) {
+        if (i) o << ", ";
+        if (j.zero_is_null && j.c.values[i] <= 0.0f) o << "null";
+        else o << num(j.c.values[i], j.precision);
     }
-    return o + "]}";
+    return o << "]}";
 }
+ContourJson contour_json(const Contour& c, int precision, bool zero_is_null) { return {c, precision, zero_is_null}; }
 
 std::string to_json(const SpeechAnalysis& a, const std::string& name) {
-    std::ostringstream o;
+    std::size_t values = 0;  // about 8 characters a contour value and 900 the rest of a vowel
+    for (const Vowel& v : a.vowels) values += v.f0_contour.values.size() + v.intensity_contour.values.size();
+    Text o(4096 + 8 * values + 900 * a.vowels.size() + 120 * (a.tone_units.size() + a.locution_groups.size() + a.phones.size()));
     o << "{\n  \"format\": \"promanim-tags\",\n  \"version\": 1,\n  \"audio\": " << quoted(name)
       << ",\n  \"sample_rate\": " << a.sample_rate_hz << ",\n  \"duration_s\": " << num(a.duration_s, 4)
       << ",\n  \"vowels\": [";
@@ -93,11 +152,11 @@ std::string to_json(const SpeechAnalysis& a, const std::string& name) {
     o << ",\n  \"warnings\": [";
     for (std::size_t i = 0; i < a.warnings.size(); ++i) o << (i ? ", " : "") << quoted(a.warnings[i]);
     o << "]\n}\n";
-    return o.str();
+    return std::move(o).str();
 }
 
 std::string to_csv(const SpeechAnalysis& a) {
-    std::ostringstream o;
+    Text o;
     o << "index,onset,offset,peak,duration,f0_hz,f0_min_hz,f0_max_hz,f0_slope_st_per_s,intensity_db,"
          "intensity_mean_db,broadband_db,nucleus_db,emphasis_db,jitter,shimmer,hnr_db,activation,evaluation,prominence,tone_unit,locution_group,"
          "prominence_score,f1_hz,f2_hz,vowel_class\n";
@@ -112,7 +171,18 @@ std::string to_csv(const SpeechAnalysis& a) {
           << v.prominence << ',' << v.tone_unit << ',' << v.locution_group << ',' << num(v.prominence_score, 3) << ','
           << opt(v.f1_hz, 1, "") << ',' << opt(v.f2_hz, 1, "") << ',' << vowel_class(v) << '\n';
     }
-    return o.str();
+    return std::move(o).str();
+}
+
+// The interval labels were written with std::quoted (argument-dependent lookup picked it over quoted()
+// for a non-const string): '"' and '\\' escaped by a backslash, nothing else.
+std::string std_quoted(const std::string& s) {
+    std::string o = "\"";
+    for (char c : s) {
+        if (c == '"' || c == '\\') o += '\\';
+        o += c;
+    }
+    return o + "\"";
 }
 
 struct Span {
@@ -121,7 +191,7 @@ struct Span {
 };
 
 // Intervals tiling [0, xmax]: the labelled spans with empty intervals in every gap.
-void tier(std::ostringstream& o, int index, const std::string& name, const std::vector<Span>& spans, double xmax) {
+void tier(Text& o, int index, const std::string& name, const std::vector<Span>& spans, double xmax) {
     std::vector<Span> iv;
     double t = 0.0;
     for (const Span& s : spans) {
@@ -136,7 +206,7 @@ void tier(std::ostringstream& o, int index, const std::string& name, const std::
       << "\n        xmin = 0\n        xmax = " << num(xmax, 4) << "\n        intervals: size = " << iv.size() << "\n";
     for (std::size_t i = 0; i < iv.size(); ++i)
         o << "        intervals [" << i + 1 << "]:\n            xmin = " << num(iv[i].a, 4) << "\n            xmax = "
-          << num(iv[i].b, 4) << "\n            text = " << quoted(iv[i].label) << "\n";
+          << num(iv[i].b, 4) << "\n            text = " << std_quoted(iv[i].label) << "\n";
 }
 
 std::string to_textgrid(const SpeechAnalysis& a) {
@@ -148,20 +218,20 @@ std::string to_textgrid(const SpeechAnalysis& a) {
     for (std::size_t i = 0; i < a.tone_units.size(); ++i) tu.push_back({a.tone_units[i].start_s, a.tone_units[i].end_s, "TU" + std::to_string(i)});
     for (std::size_t i = 0; i < a.locution_groups.size(); ++i)
         lg.push_back({a.locution_groups[i].start_s, a.locution_groups[i].end_s, "LG" + std::to_string(i)});
-    std::ostringstream o;
+    Text o;
     o << "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n\nxmin = 0\nxmax = " << num(xmax, 4)
       << "\ntiers? <exists>\nsize = 3\nitem []:\n";
     tier(o, 1, "vowels", vs, xmax);
     tier(o, 2, "tone units", tu, xmax);
     tier(o, 3, "locution groups", lg, xmax);
-    return o.str();
+    return std::move(o).str();
 }
 
 std::string to_audacity(const SpeechAnalysis& a) {
-    std::ostringstream o;
+    Text o;
     for (const Vowel& v : a.vowels)
         o << num(v.onset_s, 6) << '\t' << num(v.offset_s, 6) << "\tP" << v.prominence << " TU" << v.tone_unit << '\n';
-    return o.str();
+    return std::move(o).str();
 }
 }  // namespace
 

@@ -937,3 +937,16 @@ TEST_CASE("the pitch track is the same bits with helpers taking frames from the 
         CHECK(shared.f0_hz.values == analysis::track_pitch(part, audio.sample_rate_hz / 2.0, p).f0_hz.values);
     }
 }
+
+TEST_CASE("the tags JSON is the same bytes formatted on one thread and on several", "[analysis]") {
+    const SpeechAnalysis one = analyse_speech(decode_audio(test::example_speech(), DecodeParams{}), AnalysisParams{}, 1);
+    REQUIRE(!one.vowels.empty());
+    SpeechAnalysis many = one;  // enough vowels for several ranges of 1024
+    while (many.vowels.size() < 5000) many.vowels.insert(many.vowels.end(), one.vowels.begin(), one.vowels.end());
+    const std::string expected = export_tags(many, TagFormat::Json, "speech.wav", 1);
+    CHECK(expected.find("\"index\": 4999,") != std::string::npos);
+    for (unsigned threads : {2u, 3u, 7u}) {
+        INFO(threads << " threads");
+        CHECK(export_tags(many, TagFormat::Json, "speech.wav", threads) == expected);
+    }
+}

@@ -276,7 +276,8 @@ SpeechAnalysis analyse_speech(const Audio& audio, const AnalysisParams& params, 
 
 enum class TagFormat { Json, Csv, TextGrid, Audacity };
 
-// The framework as text (schema in docs/analysis.md). Locale-independent, deterministic.
-std::string export_tags(const SpeechAnalysis& analysis, TagFormat format, const std::string& audio_name);
+// The framework as text (schema in docs/analysis.md). Locale-independent, deterministic; `threads`
+// may format the JSON's vowels side by side (the same bytes for every count).
+std::string export_tags(const SpeechAnalysis& analysis, TagFormat format, const std::string& audio_name, unsigned threads = 1);
 
 }  // namespace promanim

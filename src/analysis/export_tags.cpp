@@ -2,11 +2,15 @@
 // ../shared/corpus-dev/score.py), CSV, a Praat TextGrid and an Audacity label track. Numbers go through
 // std::to_chars with fixed precision: independent of the locale and byte-identical across runs.
 #include <charconv>
+#include <algorithm>
 #include <cmath>
+#include <functional>
+#include <vector>
 #include <string_view>
 #include <type_traits>
 
 #include "promanim/analysis.hpp"
+#include "common/parallel.hpp"
 
 namespace promanim {
 
@@ -30,7 +34,8 @@ Opt opt(const std::optional<double>& x, int precision, const char* none = "null"
 // the whole text at the end. Integers as std::to_chars writes them (the classic locale's digits).
 class Text {
 public:
-    explicit Text(std::size_t reserve = 0) { s_.reserve(reserve); }
+    explicit Text(std::size_t chars = 0) { s_.reserve(chars); }
+    void reserve(std::size_t chars) { s_.reserve(chars); }
     Text& operator<<(const char* v) {
         s_ += v;
         return *this;
@@ -99,34 +104,57 @@ Text& operator<<(Text& o, const ContourJson& j) {
 }
 ContourJson contour_json(const Contour& c, int precision, bool zero_is_null) { return {c, precision, zero_is_null}; }
 
-std::string to_json(const SpeechAnalysis& a, const std::string& name) {
+// Vowel i's object, after the separator that precedes it.
+void vowel_json(Text& o, const Vowel& v, std::size_t i) {
+    o << (i ? ",\n" : "\n") << "    {\"index\": " << i << ", \"onset\": " << num(v.onset_s, 4)
+      << ", \"offset\": " << num(v.offset_s, 4) << ", \"peak\": " << num(v.peak_s, 4)
+      << ", \"duration\": " << num(v.duration_s(), 4) << ", \"f0_hz\": " << opt(v.f0_mean_hz, 2)
+      << ", \"f0_min_hz\": " << opt(v.f0_min_hz, 2) << ", \"f0_max_hz\": " << opt(v.f0_max_hz, 2)
+      << ", \"f0_slope_st_per_s\": " << opt(v.f0_slope_st_per_s, 2)
+      << ", \"intensity_db\": " << num(v.intensity_db, 2) << ", \"intensity_mean_db\": " << num(v.intensity_mean_db, 2)
+      << ", \"broadband_db\": " << num(v.broadband_db, 2) << ", \"nucleus_db\": " << num(v.nucleus_db, 2)
+      << ", \"nucleus_onset\": " << num(v.nucleus_onset_s, 4) << ", \"nucleus_offset\": " << num(v.nucleus_offset_s, 4)
+      << ", \"nucleus_f0_max_hz\": " << opt(v.nucleus_f0_max_hz, 2)
+      << ", \"emphasis_db\": " << opt(v.emphasis_db, 2)
+      << ", \"jitter\": " << opt(v.jitter_local, 5) << ", \"shimmer\": " << opt(v.shimmer_local, 5)
+      << ", \"hnr_db\": " << opt(v.hnr_db, 2) << ", \"activation\": " << num(v.activation, 3)
+      << ", \"evaluation\": " << num(v.evaluation, 3) << ", \"prominence\": " << v.prominence
+      << ", \"prominence_score\": " << num(v.prominence_score, 3) << ", \"f1_hz\": " << opt(v.f1_hz, 1)
+      << ", \"f2_hz\": " << opt(v.f2_hz, 1) << ", \"vowel_class\": " << quoted(vowel_class(v))
+      << ", \"tone_unit\": " << v.tone_unit << ", \"locution_group\": " << v.locution_group
+      << ",\n     \"f0_contour\": " << contour_json(v.f0_contour, 2, true)
+      << ",\n     \"intensity_contour\": " << contour_json(v.intensity_contour, 2, false) << "}";
+}
+
+std::string to_json(const SpeechAnalysis& a, const std::string& name, unsigned threads) {
     std::size_t values = 0;  // about 8 characters a contour value and 900 the rest of a vowel
     for (const Vowel& v : a.vowels) values += v.f0_contour.values.size() + v.intensity_contour.values.size();
     Text o(4096 + 8 * values + 900 * a.vowels.size() + 120 * (a.tone_units.size() + a.locution_groups.size() + a.phones.size()));
     o << "{\n  \"format\": \"promanim-tags\",\n  \"version\": 1,\n  \"audio\": " << quoted(name)
       << ",\n  \"sample_rate\": " << a.sample_rate_hz << ",\n  \"duration_s\": " << num(a.duration_s, 4)
       << ",\n  \"vowels\": [";
-    for (std::size_t i = 0; i < a.vowels.size(); ++i) {
-        const Vowel& v = a.vowels[i];
-        o << (i ? ",\n" : "\n") << "    {\"index\": " << i << ", \"onset\": " << num(v.onset_s, 4)
-          << ", \"offset\": " << num(v.offset_s, 4) << ", \"peak\": " << num(v.peak_s, 4)
-          << ", \"duration\": " << num(v.duration_s(), 4) << ", \"f0_hz\": " << opt(v.f0_mean_hz, 2)
-          << ", \"f0_min_hz\": " << opt(v.f0_min_hz, 2) << ", \"f0_max_hz\": " << opt(v.f0_max_hz, 2)
-          << ", \"f0_slope_st_per_s\": " << opt(v.f0_slope_st_per_s, 2)
-          << ", \"intensity_db\": " << num(v.intensity_db, 2) << ", \"intensity_mean_db\": " << num(v.intensity_mean_db, 2)
-          << ", \"broadband_db\": " << num(v.broadband_db, 2) << ", \"nucleus_db\": " << num(v.nucleus_db, 2)
-          << ", \"nucleus_onset\": " << num(v.nucleus_onset_s, 4) << ", \"nucleus_offset\": " << num(v.nucleus_offset_s, 4)
-          << ", \"nucleus_f0_max_hz\": " << opt(v.nucleus_f0_max_hz, 2)
-          << ", \"emphasis_db\": " << opt(v.emphasis_db, 2)
-          << ", \"jitter\": " << opt(v.jitter_local, 5) << ", \"shimmer\": " << opt(v.shimmer_local, 5)
-          << ", \"hnr_db\": " << opt(v.hnr_db, 2) << ", \"activation\": " << num(v.activation, 3)
-          << ", \"evaluation\": " << num(v.evaluation, 3) << ", \"prominence\": " << v.prominence
-          << ", \"prominence_score\": " << num(v.prominence_score, 3) << ", \"f1_hz\": " << opt(v.f1_hz, 1)
-          << ", \"f2_hz\": " << opt(v.f2_hz, 1) << ", \"vowel_class\": " << quoted(vowel_class(v))
-          << ", \"tone_unit\": " << v.tone_unit << ", \"locution_group\": " << v.locution_group
-          << ",\n     \"f0_contour\": " << contour_json(v.f0_contour, 2, true)
-          << ",\n     \"intensity_contour\": " << contour_json(v.intensity_contour, 2, false) << "}";
+    // The vowels (most of the text) in contiguous ranges side by side, each range into its own text,
+    // appended in order: the same bytes for every thread count.
+    constexpr std::size_t kMinVowelsPerThread = 1024;
+    const std::size_t n = a.vowels.size();
+    const std::size_t ranges = std::min<std::size_t>(std::max(1u, threads), std::max<std::size_t>(1, n / kMinVowelsPerThread));
+    std::vector<Text> parts(ranges - 1);
+    std::vector<std::function<void()>> tasks;
+    for (std::size_t r = 0; r < ranges; ++r) {
+        const std::size_t begin = n * r / ranges, end = n * (r + 1) / ranges;
+        Text* part = r == 0 ? &o : &parts[r - 1];
+        tasks.emplace_back([&a, part, begin, end, r, ranges] {
+            if (r > 0) {
+                std::size_t chars = 0;
+                for (std::size_t i = begin; i < end; ++i)
+                    chars += 900 + 8 * (a.vowels[i].f0_contour.values.size() + a.vowels[i].intensity_contour.values.size());
+                part->reserve(chars);
+            }
+            for (std::size_t i = begin; i < end; ++i) vowel_json(*part, a.vowels[i], i);
+        });
     }
+    run_tasks(static_cast<unsigned>(ranges), tasks);
+    for (Text& part : parts) o << std::move(part).str();
     o << (a.vowels.empty() ? "]" : "\n  ]") << ",\n  \"tone_units\": [";
     for (std::size_t i = 0; i < a.tone_units.size(); ++i) {
         const ToneUnit& t = a.tone_units[i];
@@ -235,9 +263,9 @@ std::string to_audacity(const SpeechAnalysis& a) {
 }
 }  // namespace
 
-std::string export_tags(const SpeechAnalysis& analysis, TagFormat format, const std::string& audio_name) {
+std::string export_tags(const SpeechAnalysis& analysis, TagFormat format, const std::string& audio_name, unsigned threads) {
     switch (format) {
-    case TagFormat::Json: return to_json(analysis, audio_name);
+    case TagFormat::Json: return to_json(analysis, audio_name, threads);
     case TagFormat::Csv: return to_csv(analysis);
     case TagFormat::TextGrid: return to_textgrid(analysis);
     case TagFormat::Audacity: return to_audacity(analysis);

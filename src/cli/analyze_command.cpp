@@ -75,7 +75,7 @@ int analyze(const AnalyzeOptions& o) {
     // The tags carry the phones (docs/analysis.md), so they are found whether or not Rhubarb's cues are asked for.
     if (phones) analysis.phones = timed_phones(audio, analysis, profile.lipsync, transcript, {threads, o.verbose}, phone_warnings);
     for (const auto& [path, format] : outputs)
-        write_file_atomically(path, export_tags(analysis, format, audio_path.filename().string()));
+        write_file_atomically(path, export_tags(analysis, format, audio_path.filename().string(), threads));
     if (rhubarb) {
         const std::vector<MouthCue> cues = rhubarb_cues(analysis, schedule_lipsync(analysis, profile.lipsync));
         write_file_atomically(rhubarb_json_path, rhubarb_json(cues, analysis.duration_s, audio_path.filename().string()));

@@ -276,7 +276,7 @@ RunReport run_pipeline(const RunRequest& request) {
 
     bake_and_write(schedule, rig, scene, outputs, request.gltf_buffers, request.choices, threads, report, clock);
     if (request.tags_out)
-        write_file_atomically(*request.tags_out, export_tags(analysis, TagFormat::Json, request.audio.filename().string()));
+        write_file_atomically(*request.tags_out, export_tags(analysis, TagFormat::Json, request.audio.filename().string(), threads));
     if (request.schedule_out) write_file_atomically(*request.schedule_out, schedule_to_json(schedule));
     if (request.report_out) {
         ReportInfo info{request.output.filename().string(), request.audio.filename().string(),

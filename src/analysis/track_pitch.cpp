@@ -90,8 +90,10 @@ struct Setup {
 };
 
 // Frames go in chunks: unvoiced candidates and windowed segments first, the autocorrelations four at a
-// time. One finder per thread; a chunk's candidates are the same bits from any finder (every lane of
-// LaneFft is computed on its own, and a chunk's batches start from clear()).
+// time. One finder per thread; a chunk's candidates are the same bits from any finder: every lane of
+// LaneFft is computed on its own, and every set() writes a slot's first win_len values, beyond which
+// nothing is ever written (zero since construction), so a filled lane's input is its frame alone and
+// the batch needs no clear() between flushes (a lane left from an earlier batch is computed, not read).
 constexpr std::size_t kChunk = 128;
 
 class Finder {
@@ -197,7 +199,6 @@ private:
             find_candidates(slot_ac_.data(), &chunk_cands[i * s_.mc], chunk_ncand[i]);
         }
         slot_frame_.clear();
-        batch_.clear();
     }
 
     const Setup& s_;

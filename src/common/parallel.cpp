@@ -74,38 +74,6 @@ void populate_pages(void* data, std::size_t bytes, unsigned threads) {
 #endif
 }
 
-PagePopulator::PagePopulator(void* data, std::size_t bytes, unsigned threads) : base_(reinterpret_cast<std::uintptr_t>(data)) {
-    front_.store(base_, std::memory_order_relaxed);
-#if defined(MADV_POPULATE_WRITE)
-    constexpr std::size_t kMinBytes = std::size_t{16} << 20;  // as populate_pages
-    constexpr std::uintptr_t kHugePage = std::uintptr_t{2} << 20;
-    if (data == nullptr || bytes < kMinBytes || threads < 2) return;
-    const auto page = static_cast<std::uintptr_t>(::sysconf(_SC_PAGESIZE));
-    const auto begin = (base_ + page - 1) / page * page;
-    const auto end = (base_ + bytes) / page * page;
-    if (end <= begin) return;
-    try {
-        thread_ = std::thread([this, begin, end] {
-            for (std::uintptr_t hi = end; hi > begin && !stop_.load(std::memory_order_relaxed);) {
-                const std::uintptr_t lo = std::max(begin, (hi - 1) / kHugePage * kHugePage);
-                // The writer has reached this page: it commits the rest itself.
-                if (lo <= front_.load(std::memory_order_relaxed)) break;
-                (void)::madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_POPULATE_WRITE);
-                hi = lo;
-            }
-        });
-    } catch (...) {  // no thread: the writer commits every page as before
-    }
-#else
-    (void)bytes, (void)threads;
-#endif
-}
-
-PagePopulator::~PagePopulator() {
-    stop_.store(true, std::memory_order_relaxed);
-    if (thread_.joinable()) thread_.join();
-}
-
 void run_ranges(unsigned threads, std::size_t n, std::size_t min_range,
                 const std::function<void(std::size_t begin, std::size_t end)>& body) {
     if (n == 0) return;

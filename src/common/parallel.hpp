@@ -6,11 +6,8 @@
 // to hundreds of milliseconds on an hour of speech), so a pool would save nothing measurable.
 #pragma once
 
-#include <atomic>
 #include <cstddef>
-#include <cstdint>
 #include <functional>
-#include <thread>
 #include <vector>
 
 namespace promanim {
@@ -36,26 +33,5 @@ void run_ranges(unsigned threads, std::size_t n, std::size_t min_range,
 // wall time divides. Linux 5.14+ (MADV_POPULATE_WRITE); elsewhere, for small ranges and on one thread
 // it does nothing, and the pages are committed on first write as before. Contents are not touched.
 void populate_pages(void* data, std::size_t bytes, unsigned threads);
-
-// populate_pages() beside a writer: while the caller writes [data, data + bytes) from the start (and
-// reports how far with written()), one more thread commits the pages from the end backwards, a huge
-// page at a time, and stops where it meets the writer. The writer's own first writes commit the pages
-// in front, so the two share the faults and the writing overlaps them. Does nothing where
-// populate_pages() would not (small ranges, one thread, no MADV_POPULATE_WRITE). Contents are not
-// touched; the destructor stops the thread and waits for it.
-class PagePopulator {
-public:
-    PagePopulator(void* data, std::size_t bytes, unsigned threads);
-    ~PagePopulator();
-    PagePopulator(const PagePopulator&) = delete;
-    PagePopulator& operator=(const PagePopulator&) = delete;
-    void written(std::size_t bytes) { front_.store(base_ + bytes, std::memory_order_relaxed); }
-
-private:
-    std::uintptr_t base_ = 0;
-    std::atomic<std::uintptr_t> front_{0};
-    std::atomic<bool> stop_{false};
-    std::thread thread_;
-};
 
 }  // namespace promanim

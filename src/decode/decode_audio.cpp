@@ -383,14 +383,12 @@ Audio decode_audio(const std::filesystem::path& path, const DecodeParams& params
                 std::llround(static_cast<double>(info.frames) * params.analysis_rate_hz / rate) + 1));
         } catch (const std::bad_alloc&) {
         }
+        // Uncompressed data: libsndfile's frame count is the data's own size, so the reserved room is
+        // what will be written, and its pages can be committed on every thread at once (the larger
+        // part of decoding an hour). A compressed stream's header could announce more than there is.
+        if (is_uncompressed(info.format & SF_FORMAT_SUBMASK))
+            populate_pages(audio.samples.data(), audio.samples.capacity() * sizeof(float), threads);
     }
-    // Uncompressed data: libsndfile's frame count is the data's own size, so the reserved room is what
-    // will be written, and another thread commits its pages from the end while the reading below writes
-    // from the start (PagePopulator; on this VM the kernel's zeroing of fresh pages was the larger part
-    // of decoding an hour). A compressed stream's header could announce more than there is.
-    std::optional<PagePopulator> populator;
-    if (frames_known && is_uncompressed(info.format & SF_FORMAT_SUBMASK))
-        populator.emplace(audio.samples.data(), audio.samples.capacity() * sizeof(float), threads);
     StreamResampler rs(info.samplerate, params.analysis_rate_hz, audio.samples);
 
     // Mono at the analysis rate (the usual speech file): read straight into the samples, as far as the
@@ -437,7 +435,6 @@ Audio decode_audio(const std::filesystem::path& path, const DecodeParams& params
                                "; the file is corrupt, export it again from the source recording");
             }
         }
-        if (populator) populator->written(audio.samples.size() * sizeof(float));
         if (in_place > 0) {
             rs.appended(static_cast<long>(n));
             frames_read += got;
@@ -453,7 +450,6 @@ Audio decode_audio(const std::filesystem::path& path, const DecodeParams& params
         block.resize(block_capacity);
         frames_read += got;
     }
-    populator.reset();  // every page is written
     if (sf_error(snd.get()) != SF_ERR_NO_ERROR)
         fail(path, std::string("could not be read after frame ") + std::to_string(frames_read) +
                        " (libsndfile: \"" + sf_strerror(snd.get()) + "\"); the file is damaged, " +

@@ -175,7 +175,7 @@ std::vector<TimedPhone> align_transcript(const Audio& audio, const std::vector<s
     // the path, a second one with wider beams, the word exits' too, is tried: the 10 dB SNR copy of a
     // dev utterance loses it at word exits of 1e-100 and keeps it from 1e-160. Only a failed search is
     // repeated, so what aligns at once aligns as before.
-    const std::array<std::array<const char*, 2>, 2> passes{{{"1e-120", "1e-100"}, {"1e-160", "1e-160"}}};
+    const std::array<std::array<const char*, 2>, 2> passes{{{"1e-120", "1e-100"}, {"1e-300", "1e-300"}}};
     const std::vector<std::int16_t> pcm = phones::to_16k_pcm(audio);
     std::string rule = "#JSGF V1.0;\ngrammar transcript;\npublic <utterance> = [ sil ]";
     std::size_t expected = 0;

@@ -2,7 +2,7 @@
 """Cross-validation of the acoustic lip sync's defaults on the dev corpus (issue 13).
 
 usage: scripts/cross_validate_lipsync.py EXE RIG PROFILE CORPUS_DIR [--folds K] [--extra DIR ...] [--more DIR ...]
-                                         [--grid default|vowels|speaker|phones|acoustic|recognised|snap|none] [--jobs N]
+                                         [--grid default|vowels|speaker|phones|acoustic|recognised|snap|glide|silence|none] [--jobs N]
                                          [--source acoustic|phonetic|transcript]
 
 Defaults tuned on the whole dev corpus scored much lower on a held-out set before, so the figures
@@ -83,6 +83,16 @@ GRIDS = {
     # The transcript source's refinement of aligned bilabials by the acoustic closures near them.
     'snap': {
         'lipsync.closure_snap_ms': [0.0, 20.0, 30.0, 50.0],
+    },
+    # The phone sources' diphthong offglide: share of the way to the second element's jaw height.
+    'glide': {
+        'lipsync.diphthong_glide': [0.0, 0.25, 0.5, 0.75, 1.0],
+    },
+    # The transcript source's use of the acoustic source: its jaw over aligned silence (speech that the
+    # alignment of a coded or band-limited copy gave to silence) and its closures near aligned bilabials.
+    'silence': {
+        'lipsync.heard_in_silence': [0.0, 0.5, 1.0],
+        'lipsync.closure_snap_ms': [0.0, 30.0],
     },
     'none': {},
 }

@@ -121,6 +121,26 @@ TEST_CASE("Phone lip sync: bilabials shut the jaw, vowels open it by height, /h/
     CHECK(jaw(0.54) <= jaw(0.4));
 }
 
+TEST_CASE("Phone lip sync: a diphthong's jaw moves diphthong_glide of the way to its second element", "[phones]") {
+    // "eye" between pauses: /ay/ from open /a/ towards close /i/. By default (diphthong_glide 0) the jaw
+    // holds the first element's height over the vowel; at 1 it closes to close_vowel_open by its last quarter.
+    const SpeechAnalysis a = phone_speech(1.0, {{"SIL", 0.0, 0.2}, {"AY", 0.2, 0.5}, {"SIL", 0.5, 1.0}});
+    LipSyncParams params;
+    params.source = LipSyncSource::Transcript;
+    CHECK(params.diphthong_glide == 0.0);
+    auto jaw_at = [&](const LipSyncParams& p, double t) {
+        return schedule_lipsync(a, p).jaw_open.values[static_cast<std::size_t>(std::lround(t / 0.01))];
+    };
+    CHECK(jaw_at(params, 0.3) > 0.8f);
+    CHECK(jaw_at(params, 0.42) > 0.8f);
+    params.diphthong_glide = 1.0;
+    CHECK(jaw_at(params, 0.3) > 0.8f);
+    CHECK(jaw_at(params, 0.42) < 0.5f);
+    params.diphthong_glide = 0.5;
+    CHECK(jaw_at(params, 0.42) > 0.5f);
+    CHECK(jaw_at(params, 0.42) < 0.8f);
+}
+
 TEST_CASE("Phone lip sync: a consonant holds the teeth together over its middle, not only at its midpoint", "[phones]") {
     // "asa": a 120 ms /s/ between two open vowels. Its middle half (0.43-0.49 s) is held at
     // consonant_open before smoothing, so after the Gaussian (phone_smoothing_ms) it stays low across
@@ -419,7 +439,8 @@ TEST_CASE("Phonetic and transcript runs are byte-identical, whatever the thread 
 // Regression pins, not goals: lipsync_score.py's five figures for the two phone sources on the DEV
 // corpus (the transcript with each file's own text, as `--text` passes it), measured when
 // phone_smoothing_ms and the silent-vowel rule were chosen (scripts/cross_validate_lipsync.py
-// --source transcript|phonetic --grid phones), with a small margin. The transcript source meets the
+// --source transcript|phonetic --grid phones; the transcript re-measured after --grid glide and --grid
+// silence), with a small margin. The transcript source meets the
 // issue 13 targets (closure >= 0.95, open_in_closure <= 0.08, chatter <= 0.03, r >= 0.75, vowel_open
 // >= 0.40); the phonetic source does not (docs/scheduler.md "Lip-sync sources"). The phonetic pins
 // are those of the acoustic closures with the recognised vowels mixed in (recognised_vowel_weight,
@@ -436,10 +457,11 @@ TEST_CASE("Phone lip sync on the dev corpus: regression pins of lipsync_score.py
         std::vector<std::string> args;
         double closure, open_in_closure, chatter, r, vowel_open;
     };
-    // Measured: transcript 0.951 / 0.053 / 0.014 / 0.776 / 0.433; phonetic 0.852 / 0.115 / 0.090 / 0.698 / 0.326
-    // (the recogniser's own phones: 0.580 / 0.197 / 0.065 / 0.617 / 0.352; before the transcript's rule
+    // Measured: transcript 0.988 / 0.034 / 0.016 / 0.795 / 0.459; phonetic 0.852 / 0.117 / 0.087 / 0.705 / 0.335
+    // (issue 13's fifth round: diphthong_glide 0, heard_in_silence 1, closure_snap_ms 30; before it
+    // 0.951 / 0.053 / 0.014 / 0.776 / 0.433 and 0.852 / 0.115 / 0.090 / 0.698 / 0.326; the recogniser's own phones: 0.580 / 0.197 / 0.065 / 0.617 / 0.352; before the transcript's rule
     // set: 0.951 / 0.052 / 0.008 / 0.716 / 0.425 and 0.556 / 0.206 / 0.063 / 0.579 / 0.315).
-    for (const Pin& pin : {Pin{"transcript", {"--text"}, 0.94, 0.07, 0.025, 0.76, 0.41},
+    for (const Pin& pin : {Pin{"transcript", {"--text"}, 0.97, 0.05, 0.025, 0.78, 0.44},
                            Pin{"phonetic", {"--args", "--lipsync phonetic"}, 0.83, 0.125, 0.10, 0.68, 0.31}}) {
         std::vector<std::string> cmd{"python3", scorer.string(), "promanim", PROMANIM_EXE, test::bundled_rig().string(),
                                      test::bundled_profile().string(), corpus.string()};

@@ -375,6 +375,8 @@ TEST_CASE("closure_snap_ms: an aligned /m/ placed early takes the heard closure'
     aligned(0.52, 0.58);
     LipSyncParams params;
     params.source = LipSyncSource::Transcript;
+    CHECK(params.closure_snap_ms == 30.0);  // the default (docs/scheduler.md "Beyond the dev corpus")
+    params.closure_snap_ms = 0.0;
     const LipSync alone = schedule_lipsync(s, params);
     params.closure_snap_ms = 30.0;
     const LipSync snapped = schedule_lipsync(s, params);
@@ -389,6 +391,29 @@ TEST_CASE("closure_snap_ms: an aligned /m/ placed early takes the heard closure'
     const LipSync far = schedule_lipsync(s, params);
     params.closure_snap_ms = 0.0;
     CHECK(far.jaw_open.values == schedule_lipsync(s, params).jaw_open.values);
+}
+
+TEST_CASE("heard_in_silence: speech the alignment gave to silence takes the heard jaw, a closure stays shut", "[schedule]") {
+    // /ama/ (the murmur at 0.55-0.64 s) aligned as a coded copy's alignment goes: the second /a/ squeezed to
+    // 30 ms and the rest of it given to the final silence.
+    const std::vector<float> murmur = resonated(pulses(0.09), {{250.0, 100.0}, {250.0, 100.0}});
+    SpeechAnalysis s = analyse(vcv(murmur, -6.0));
+    s.phones = {{"SIL", 0.0, 0.3}, {"AA", 0.3, 0.55}, {"M", 0.55, 0.64}, {"AA", 0.64, 0.67}, {"SIL", 0.67, s.duration_s}};
+    LipSyncParams params;
+    params.source = LipSyncSource::Transcript;
+    params.heard_in_silence = 0.0;
+    const LipSync alone = schedule_lipsync(s, params);
+    params.heard_in_silence = 1.0;
+    const LipSync filled = schedule_lipsync(s, params);
+    const LipSync heard = schedule_lipsync(s, LipSyncParams{});
+    INFO("jaw at 0.78 s: alignment alone " << alone.jaw_open.sample(0.78) << ", filled " << filled.jaw_open.sample(0.78)
+                                          << ", heard " << heard.jaw_open.sample(0.78));
+    CHECK(alone.jaw_open.sample(0.78) < 0.05f);   // the alignment alone shuts the mouth over the vowel
+    CHECK(heard.jaw_open.sample(0.78) > 0.5f);
+    CHECK(filled.jaw_open.sample(0.78) == Approx(heard.jaw_open.sample(0.78)).margin(0.01));
+    CHECK(closed_frames(filled.jaw_open, 0.56, 0.63, 0.05f) >= 5);  // the aligned /m/ stays shut
+    CHECK(filled.jaw_open.sample(0.1) < 0.05f);                     // silence before the speech stays shut
+    CHECK(filled.jaw_open.sample(0.42) == Approx(alone.jaw_open.sample(0.42)).margin(1e-6));  // the aligned vowel is the phones'
 }
 
 TEST_CASE("the jaw opens on sound and is exactly closed in silence", "[schedule]") {

@@ -267,7 +267,11 @@ struct LipSyncParams {
     double lip_consonant_open = 0.1;  // phone sources: jaw openness on /f v/ (lip to teeth) and /w/ (rounded); [0, 0.5]
     double phone_smoothing_ms = 8.0;  // phone sources: Gaussian sigma over the phone targets (articulator inertia only:
                                       // the targets have no measurement jitter to smooth); [0, 500] ms
-    double closure_snap_ms = 0.0;  // transcript source: an acoustic lip closure within this of an aligned /p b m/
+    double diphthong_glide = 0.0;  // phone sources: share of the way from a diphthong's first jaw height to its
+                                   // second element's that the jaw moves (offglides undershoot); [0, 1]
+    double heard_in_silence = 1.0;  // transcript source: on aligned silence, the jaw is at least this share of
+                                    // the acoustic source's (speech aligned as silence); [0, 1], 0 = off
+    double closure_snap_ms = 30.0;  // transcript source: an acoustic lip closure within this of an aligned /p b m/
                                    // shuts the lips over its span too; [0, 200] ms, 0 = off (30 raises closure)
     double recognised_vowel_weight = 0.5;  // phonetic source: share of the recognised vowel's height in the jaw over
                                            // the acoustic one, on frames both hold open; [0, 1]

@@ -491,6 +491,13 @@ std::vector<KeySpec> make_schema() {
     lips("phone_smoothing_ms", &LipSyncParams::phone_smoothing_ms, "ms", 0, 500,
          "phonetic and transcript sources: sigma of the zero-phase Gaussian over the phones' jaw targets (the acoustic "
          "jaw's smoothing_ms also smooths measurement jitter, which timed phones do not have)");
+    lips("diphthong_glide", &LipSyncParams::diphthong_glide, "", 0, 1,
+         "phonetic and transcript sources: share of the way from a diphthong's first jaw height to its second "
+         "element's (AY AW EY OW OY) that the jaw moves over the vowel (1 = the whole way, 0 = one height)");
+    lips("heard_in_silence", &LipSyncParams::heard_in_silence, "", 0, 1,
+         "transcript source: over the phones aligned as silence, the jaw is at least this share of the acoustic "
+         "source's jaw (the signal's), outside the aligned lip closures: band-limited and coded recordings align "
+         "words as a long silence between 30 ms phones (0 = the alignment alone)");
     lips("closure_snap_ms", &LipSyncParams::closure_snap_ms, "ms", 0, 200,
          "transcript source: a lip closure the acoustic source hears within this of an aligned /p b m/ shuts the lips "
          "over its own span too (the alignment's 10 ms frames and three-state phones place a short stop 20-40 ms off; "

@@ -241,14 +241,36 @@ LipSync fuse_recognised_vowels(const SpeechAnalysis& analysis, const LipSyncPara
 // tell its place. Where an acoustic lip closure lies within closure_snap_ms of an aligned bilabial, the
 // lips are shut over the acoustic closure's span as well (the jaw the lower of the two there), and the
 // two PP events become one. Acoustic closures away from aligned bilabials are ignored: the transcript
-// says what was said. Off by default (closure_snap_ms 0): on the dev corpus and the generated English
-// set (174 files) it raises closure 0.928 -> 0.961 and lowers open_in_closure 0.057 -> 0.040, but costs
-// r 0.730 -> 0.727 and chatter 0.037 -> 0.043, and the declared cross-validation objective (the
-// smallest target margin, here r's) chose 0 in every fold (docs/scheduler.md "Lip-sync sources").
+// says what was said. closure_snap_ms 30 by default: with heard_in_silence (below) and the diphthongs'
+// one height, r and chatter have room to spare, and four of five cross-validation folds of the dev
+// corpus and the generated English set (174 files) chose 30 ms (docs/scheduler.md "Beyond the dev
+// corpus"); before them it cost r 0.730 -> 0.727 and the folds chose 0.
+// Where the alignment says silence but the acoustic source hears speech, heard_in_silence of the heard
+// jaw is the floor: band-limited and coded copies (telephone, mp3, vorbis) align whole words as a long
+// silence between 30 ms phones (the /r k/ of "four clubs" on a telephone copy: R 30 ms, SIL 450 ms,
+// K 30 ms), and the mouth stayed shut over consonants and vowels. The phones' own lip closures are
+// left shut.
+void heard_jaw_in_aligned_silence(LipSync& out, const LipSync& heard, const SpeechAnalysis& analysis, const LipSyncParams& params) {
+    std::vector<float>& jaw = out.jaw_open.values;
+    if (params.heard_in_silence <= 0.0 || heard.jaw_open.values.size() != jaw.size()) return;
+    const Contour& grid = out.jaw_open;
+    for (const TimedPhone& p : analysis.phones) {
+        if (p.phone != "SIL") continue;
+        for (std::size_t i = first_frame_from(grid, p.start_s); i < jaw.size() && grid.time_at(i) < p.end_s; ++i) {
+            const double t = grid.time_at(i);
+            const bool shut = std::any_of(out.consonants.begin(), out.consonants.end(),
+                                          [t](const MouthEvent& e) { return e.shape == "PP" && e.start_s <= t && t <= e.end_s; });
+            if (!shut) jaw[i] = std::max(jaw[i], static_cast<float>(params.heard_in_silence) * heard.jaw_open.values[i]);
+        }
+    }
+}
+
 LipSync snap_aligned_closures(const SpeechAnalysis& analysis, const LipSyncParams& params) {
     LipSync out = schedule_lipsync_phones(analysis, params);
-    if (params.closure_snap_ms <= 0.0 || analysis.phones.empty()) return out;
+    if ((params.closure_snap_ms <= 0.0 && params.heard_in_silence <= 0.0) || analysis.phones.empty()) return out;
     const LipSync heard = heard_lipsync(analysis, params);
+    heard_jaw_in_aligned_silence(out, heard, analysis, params);
+    if (params.closure_snap_ms <= 0.0) return out;
     std::vector<float>& jaw = out.jaw_open.values;
     if (heard.jaw_open.values.size() != jaw.size()) return out;
     const double snap = params.closure_snap_ms / 1000.0;

@@ -2,7 +2,8 @@
 """Cross-validation of the acoustic lip sync's defaults on the dev corpus (issue 13).
 
 usage: scripts/cross_validate_lipsync.py EXE RIG PROFILE CORPUS_DIR [--folds K] [--extra DIR ...] [--more DIR ...]
-                                         [--grid default|vowels|speaker|phones|acoustic|recognised|snap|gap|none] [--jobs N]
+                                         [--grid default|vowels|speaker|phones|acoustic|recognised|snap|gap|glide|silence|none]
+                                         [--jobs N]
                                          [--source acoustic|phonetic|transcript]
 
 Defaults tuned on the whole dev corpus scored much lower on a held-out set before, so the figures
@@ -90,6 +91,16 @@ GRIDS = {
     # docs/scheduler.md "Beyond the dev corpus".
     'gap': {
         'lipsync.stop_gap_db': [14.0, 16.0, 19.0, 22.0],
+    },
+    # The phone sources' diphthong offglide: share of the way to the second element's jaw height.
+    'glide': {
+        'lipsync.diphthong_glide': [0.0, 0.25, 0.5, 0.75, 1.0],
+    },
+    # The transcript source's use of the acoustic source: its jaw over aligned silence (speech that the
+    # alignment of a coded or band-limited copy gave to silence) and its closures near aligned bilabials.
+    'silence': {
+        'lipsync.heard_in_silence': [0.0, 0.5, 1.0],
+        'lipsync.closure_snap_ms': [0.0, 30.0],
     },
     'none': {},
 }

@@ -133,6 +133,36 @@ TEST_CASE("baking covers the whole audio and maps controllers onto their bounds"
     CHECK(glm::angle(glm::inverse(rest) * glm::quat(q0[3], q0[0], q0[1], q0[2])) == Approx(0.0f).margin(1e-3));
 }
 
+TEST_CASE("shut lips hide the other mouth shapes: a vowel anticipated into a closure does not part them", "[bake]") {
+    // A /p b m/ closure (PP, shut from 1.05 to 1.25 s) and the next vowel's rounded shape (O) fading in
+    // from 1.1 s, as the scheduler anticipates it. O's weight is scaled by what the closure leaves open.
+    const RigDocument doc = read_rig(test::bundled_rig(), RigLimits{});
+    const Profile profile = parse_profile(R"({"controllers": {"viseme_O": {"morph": "viseme_O", "max": 1}}})", "p.json");
+    Schedule s;
+    s.duration_s = 2.0;
+    MouthEvent closure;
+    closure.shape = "PP";
+    closure.start_s = 0.95, closure.peak_s = 1.05, closure.release_s = 1.25, closure.end_s = 1.35;
+    MouthEvent vowel;
+    vowel.shape = "O";
+    vowel.start_s = 1.1, vowel.peak_s = 1.4, vowel.release_s = 1.5, vowel.end_s = 1.7;
+    s.mouth = {closure, vowel};
+    const Tracks tracks = bake(s, doc.rig(), bake_params(profile));
+    const auto users = doc.rig().morph_target_users("viseme_O");
+    REQUIRE(users.size() == 1);
+    const Track* weights = nullptr;
+    for (const Track& t : tracks.tracks)
+        if (t.path == TrackPath::Weights && t.node == users[0].first) weights = &t;
+    REQUIRE(weights);
+    const auto o_at = [&](std::int32_t frame) { return interpolate(*weights, frame, users[0].second); };
+    // 30 fps: frames 35-37 (1.167-1.233 s) are inside the shut stretch, where O has begun (weight > 0
+    // without the closure) but must not show.
+    for (std::int32_t f = 35; f <= 37; ++f) CHECK(o_at(f) == Approx(0.0f).margin(1e-4));
+    // Opening (1.25-1.35 s) the shape comes back in proportion; after the closure it is O's own envelope.
+    CHECK(o_at(39) > 0.0f);
+    CHECK(o_at(42) == Approx(1.0f).margin(1e-3));  // 1.4 s: O's peak, the closure over
+}
+
 TEST_CASE("the tracks' invariant check catches what glTF forbids", "[bake]") {
     Tracks tracks;
     tracks.last_frame = 2;

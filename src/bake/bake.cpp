@@ -452,11 +452,27 @@ void visit_face_events(const Schedule& schedule, const Controllers& c, double fp
     }
     // Mouth shapes: where two vowels' shapes overlap, each keeps its own envelope and the weights add,
     // clamped to [0, 1] at the end.
+    auto envelope = [&](const MouthEvent& m, std::int32_t f) {
+        return m.weight * bump(time_of(f), m.start_s, m.peak_s, std::max(m.peak_s, m.release_s), m.end_s);
+    };
+    // Shut lips hide every other shape: the next vowel's shape, anticipated into a /p b m/ (rounding
+    // before /ao/), would otherwise part the lips of a rig whose vowel shapes open the mouth (the Rocketbox
+    // AO_a), while the jaw and the lip-closing shape say closed. Other shapes are scaled by what the
+    // closure leaves open, 1 - PP.
+    std::vector<double> lips_shut;
+    for (const MouthEvent& m : schedule.mouth) {
+        if (m.shape != "PP") continue;
+        if (lips_shut.empty()) lips_shut.assign(static_cast<std::size_t>(frames), 0.0);
+        for (std::int32_t f = std::max(0, frame_at_or_after(m.start_s, fps)); f <= std::min(frames - 1, frame_at_or_before(m.end_s, fps)); ++f)
+            lips_shut[static_cast<std::size_t>(f)] = std::min(1.0, lips_shut[static_cast<std::size_t>(f)] + envelope(m, f));
+    }
     for (const MouthEvent& m : schedule.mouth) {
         const char* role = shape_role(c, m.shape);
+        const bool hidden_by_closure = m.shape != "PP" && !lips_shut.empty();
         visit(role, *controller_list(c, role), frame_at_or_after(m.start_s, fps), frame_at_or_before(m.end_s, fps),
               [&](std::int32_t f) {
-                  return m.weight * bump(time_of(f), m.start_s, m.peak_s, std::max(m.peak_s, m.release_s), m.end_s);
+                  const double open = hidden_by_closure && f >= 0 && f < frames ? 1.0 - lips_shut[static_cast<std::size_t>(f)] : 1.0;
+                  return envelope(m, f) * open;
               });
     }
 }

@@ -254,14 +254,17 @@ void heard_jaw_in_aligned_silence(LipSync& out, const LipSync& heard, const Spee
     std::vector<float>& jaw = out.jaw_open.values;
     if (params.heard_in_silence <= 0.0 || heard.jaw_open.values.size() != jaw.size()) return;
     const Contour& grid = out.jaw_open;
+    // The phones' lip closures as a frame mask, once (a search of every event per frame was quadratic in
+    // the length of a long recording).
+    std::vector<bool> shut(jaw.size(), false);
+    for (const MouthEvent& e : out.consonants) {
+        if (e.shape != "PP") continue;
+        for (std::size_t i = first_frame_from(grid, e.start_s); i < jaw.size() && grid.time_at(i) <= e.end_s; ++i) shut[i] = true;
+    }
     for (const TimedPhone& p : analysis.phones) {
         if (p.phone != "SIL") continue;
-        for (std::size_t i = first_frame_from(grid, p.start_s); i < jaw.size() && grid.time_at(i) < p.end_s; ++i) {
-            const double t = grid.time_at(i);
-            const bool shut = std::any_of(out.consonants.begin(), out.consonants.end(),
-                                          [t](const MouthEvent& e) { return e.shape == "PP" && e.start_s <= t && t <= e.end_s; });
-            if (!shut) jaw[i] = std::max(jaw[i], static_cast<float>(params.heard_in_silence) * heard.jaw_open.values[i]);
-        }
+        for (std::size_t i = first_frame_from(grid, p.start_s); i < jaw.size() && grid.time_at(i) < p.end_s; ++i)
+            if (!shut[i]) jaw[i] = std::max(jaw[i], static_cast<float>(params.heard_in_silence) * heard.jaw_open.values[i]);
     }
 }
 

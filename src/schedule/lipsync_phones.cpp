@@ -11,8 +11,8 @@
 //   - /k g ng y r/ are made behind the lips with the tongue, on the jaw of /t d n l/ (consonant_open);
 //     /h/ takes the jaw of the next vowel (it is that vowel breathed);
 //   - vowels open the jaw by height (open 1, mid half way, close close_vowel_open), diphthongs glide
-//     diphthong_glide of the way to their second element (0 by default: one height), and rounded vowels round the lips from the start of the consonants before
-//     them (anticipatory rounding);
+//     diphthong_glide of the way to their second element (0 by default: one height), and rounded
+//     vowels round the lips from the start of the consonants before them (anticipatory rounding);
 //   - every phone holds its target over its middle half (consonants as vowels do);
 //   - silence of kPhonePauseS or more closes the mouth; shorter silences inside speech (stop closures,
 //     recognition gaps) are bridged, and frames of vowels and silences whose signal is below the
@@ -61,7 +61,8 @@ struct VowelShape {
     bool rounded = false;
 };
 
-VowelShape vowel_shape_full(const std::string& p, const LipSyncParams& params) {
+// A vowel's jaw heights at its start and end (a diphthong's second element in full), viseme and rounding.
+VowelShape vowel_shape_with_glide(const std::string& p, const LipSyncParams& params) {
     const double open = 1.0, close = params.close_vowel_open, mid = 0.5 * (open + close);
     if (p == "AA" || p == "AE") return {open, open, "aa", false};
     if (p == "AH") return {mid, mid, "aa", false};
@@ -79,7 +80,7 @@ VowelShape vowel_shape_full(const std::string& p, const LipSyncParams& params) {
 
 // A diphthong's jaw moves diphthong_glide of the way from its first height to its second element's.
 VowelShape vowel_shape(const std::string& p, const LipSyncParams& params) {
-    VowelShape v = vowel_shape_full(p, params);
+    VowelShape v = vowel_shape_with_glide(p, params);
     v.second = v.first + params.diphthong_glide * (v.second - v.first);
     return v;
 }
@@ -124,7 +125,8 @@ void close_silent_vowels_and_pauses(std::vector<float>& open, const Contour& jaw
         if (t < phones[p].start_s || level[i] >= gate) continue;
         const Kind kind = kind_of(phones[p].phone);
         if (kind == Kind::Vowel || kind == Kind::Silence) open[i] = 0.0f;
-    }}
+    }
+}
 
 }  // namespace
 

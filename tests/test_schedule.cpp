@@ -93,6 +93,11 @@ Audio vcv(const std::vector<float>& consonant, double level_db) {
     return a;
 }
 
+// /ama/: a 90 ms nasal murmur (two 250 Hz resonances) 6 dB under the vowels, spanning 0.55-0.64 s.
+SpeechAnalysis analysed_ama() {
+    return analyse(vcv(resonated(pulses(0.09), {{250.0, 100.0}, {250.0, 100.0}}), -6.0));
+}
+
 // The longest stretch, in 10 ms frames, of [from, to) where the jaw is below `below`.
 int closed_frames(const Contour& jaw, double from, double to, float below) {
     int run = 0, best = 0;
@@ -338,8 +343,7 @@ TEST_CASE("the phonetic source keeps the acoustic closures and mixes in the reco
     // the recogniser's place of articulation is not trusted (the lips still shut on the murmur the
     // spectrum reads as /m/), its vowel identity is (the jaw closes part of the way towards /iy/, and
     // the vowel's mouth shape is I).
-    const std::vector<float> murmur = resonated(pulses(0.09), {{250.0, 100.0}, {250.0, 100.0}});
-    SpeechAnalysis s = analyse(vcv(murmur, -6.0));
+    SpeechAnalysis s = analysed_ama();
     s.phones = {{"SIL", 0.0, 0.3}, {"IY", 0.3, 0.55}, {"N", 0.55, 0.64}, {"IY", 0.64, 0.89}, {"SIL", 0.89, s.duration_s}};
     LipSyncParams phonetic;
     phonetic.source = LipSyncSource::Phonetic;
@@ -367,8 +371,7 @@ TEST_CASE("the phonetic source keeps the acoustic closures and mixes in the reco
 
 TEST_CASE("closure_snap_ms: an aligned /m/ placed early takes the heard closure's span, a far one does not", "[schedule]") {
     // /ama/ with the murmur at 0.55-0.64 s, and an alignment that put the /m/ 30 ms early (0.52-0.58 s).
-    const std::vector<float> murmur = resonated(pulses(0.09), {{250.0, 100.0}, {250.0, 100.0}});
-    SpeechAnalysis s = analyse(vcv(murmur, -6.0));
+    SpeechAnalysis s = analysed_ama();
     auto aligned = [&](double m_start, double m_end) {
         s.phones = {{"SIL", 0.0, 0.3}, {"AA", 0.3, m_start}, {"M", m_start, m_end}, {"AA", m_end, 0.89}, {"SIL", 0.89, s.duration_s}};
     };
@@ -396,8 +399,7 @@ TEST_CASE("closure_snap_ms: an aligned /m/ placed early takes the heard closure'
 TEST_CASE("heard_in_silence: speech the alignment gave to silence takes the heard jaw, a closure stays shut", "[schedule]") {
     // /ama/ (the murmur at 0.55-0.64 s) aligned as a coded copy's alignment goes: the second /a/ squeezed to
     // 30 ms and the rest of it given to the final silence.
-    const std::vector<float> murmur = resonated(pulses(0.09), {{250.0, 100.0}, {250.0, 100.0}});
-    SpeechAnalysis s = analyse(vcv(murmur, -6.0));
+    SpeechAnalysis s = analysed_ama();
     s.phones = {{"SIL", 0.0, 0.3}, {"AA", 0.3, 0.55}, {"M", 0.55, 0.64}, {"AA", 0.64, 0.67}, {"SIL", 0.67, s.duration_s}};
     LipSyncParams params;
     params.source = LipSyncSource::Transcript;
@@ -989,8 +991,7 @@ TEST_CASE("the Rhubarb export of the example follows Rhubarb's schema and round-
 }
 
 TEST_CASE("Rhubarb cues: a closure is A, silence X, an open vowel D", "[schedule][rhubarb]") {
-    const std::vector<float> murmur = resonated(pulses(0.09), {{250.0, 100.0}, {250.0, 100.0}});
-    const SpeechAnalysis s = analyse(vcv(murmur, -6.0));
+    const SpeechAnalysis s = analysed_ama();
     const std::vector<MouthCue> cues = rhubarb_cues(s, schedule_lipsync(s, LipSyncParams{}));
     auto at = [&](double t) {
         for (const MouthCue& c : cues)

@@ -83,7 +83,7 @@ GRIDS = {
     },
     # The transcript source's refinement of aligned bilabials by the acoustic closures near them.
     'snap': {
-        'lipsync.closure_snap_ms': [0.0, 20.0, 30.0, 50.0],
+        'lipsync.closure_snap_ms': [0.0, 30.0, 60.0, 100.0, 150.0],
     },
     # The broadband drop that makes a frame a stop closure (dev-tuned at 22 dB, not cross-validated
     # before): noise, reverberation and voicing fill a closure, so beyond the dev corpus its drop is

@@ -457,11 +457,12 @@ TEST_CASE("Phone lip sync on the dev corpus: regression pins of lipsync_score.py
         std::vector<std::string> args;
         double closure, open_in_closure, chatter, r, vowel_open;
     };
-    // Measured: transcript 0.988 / 0.034 / 0.016 / 0.795 / 0.459; phonetic 0.852 / 0.117 / 0.087 / 0.705 / 0.335
+    // Measured: transcript 1.000 / 0.027 / 0.016 / 0.794 / 0.447 (the one-to-one closure_snap_ms 150; with
+    // the fifth round's 30 ms 0.988 / 0.034 / 0.016 / 0.795 / 0.459); phonetic 0.852 / 0.117 / 0.087 / 0.705 / 0.335
     // (issue 13's fifth round: diphthong_glide 0, heard_in_silence 1, closure_snap_ms 30; before it
     // 0.951 / 0.053 / 0.014 / 0.776 / 0.433 and 0.852 / 0.115 / 0.090 / 0.698 / 0.326; the recogniser's own phones: 0.580 / 0.197 / 0.065 / 0.617 / 0.352; before the transcript's rule
     // set: 0.951 / 0.052 / 0.008 / 0.716 / 0.425 and 0.556 / 0.206 / 0.063 / 0.579 / 0.315).
-    for (const Pin& pin : {Pin{"transcript", {"--text"}, 0.97, 0.05, 0.025, 0.78, 0.44},
+    for (const Pin& pin : {Pin{"transcript", {"--text"}, 0.98, 0.04, 0.025, 0.78, 0.43},
                            Pin{"phonetic", {"--args", "--lipsync phonetic"}, 0.83, 0.125, 0.10, 0.68, 0.31}}) {
         std::vector<std::string> cmd{"python3", scorer.string(), "promanim", PROMANIM_EXE, test::bundled_rig().string(),
                                      test::bundled_profile().string(), corpus.string()};

@@ -378,7 +378,7 @@ TEST_CASE("closure_snap_ms: an aligned /m/ placed early takes the heard closure'
     aligned(0.52, 0.58);
     LipSyncParams params;
     params.source = LipSyncSource::Transcript;
-    CHECK(params.closure_snap_ms == 30.0);  // the default (docs/scheduler.md "Beyond the dev corpus")
+    CHECK(params.closure_snap_ms == 150.0);  // the default (docs/scheduler.md "Beyond the dev corpus")
     params.closure_snap_ms = 0.0;
     const LipSync alone = schedule_lipsync(s, params);
     params.closure_snap_ms = 30.0;
@@ -394,6 +394,35 @@ TEST_CASE("closure_snap_ms: an aligned /m/ placed early takes the heard closure'
     const LipSync far = schedule_lipsync(s, params);
     params.closure_snap_ms = 0.0;
     CHECK(far.jaw_open.values == schedule_lipsync(s, params).jaw_open.values);
+}
+
+TEST_CASE("closure_snap_ms: each aligned /m/ claims the nearest heard closure only, one to one", "[schedule]") {
+    // /amama/: murmurs at 0.55-0.64 s and 0.89-0.98 s, and an alignment that has one /m/ between them
+    // (0.70-0.76 s, 60 ms after the first, 130 ms before the second) and an /a/ over the second: the
+    // wide snap finds the first; the second, a murmur the transcript does not call bilabial, stays open.
+    const std::vector<float> murmur = resonated(pulses(0.09), {{250.0, 100.0}, {250.0, 100.0}});
+    Audio a;
+    a.sample_rate_hz = kSynthRate;
+    append(a, std::vector<float>(static_cast<std::size_t>(0.3 * kSynthRate), 0.0f), 0.0);
+    append(a, vowel(750.0, 1250.0, 0.25), 0.0);
+    append(a, murmur, -6.0);
+    append(a, vowel(750.0, 1250.0, 0.25), 0.0);
+    append(a, murmur, -6.0);
+    append(a, vowel(750.0, 1250.0, 0.25), 0.0);
+    append(a, std::vector<float>(static_cast<std::size_t>(0.3 * kSynthRate), 0.0f), 0.0);
+    SpeechAnalysis s = analyse(a);
+    const LipSync heard = schedule_lipsync(s, LipSyncParams{});
+    REQUIRE(closed_frames(heard.jaw_open, 0.55, 0.64, 0.05f) >= 3);  // the acoustic source shuts both
+    REQUIRE(closed_frames(heard.jaw_open, 0.89, 0.98, 0.05f) >= 3);
+    s.phones = {{"SIL", 0.0, 0.3}, {"AA", 0.3, 0.70}, {"M", 0.70, 0.76}, {"AA", 0.76, 1.23}, {"SIL", 1.23, s.duration_s}};
+    LipSyncParams params;
+    params.source = LipSyncSource::Transcript;
+    params.closure_snap_ms = 150.0;
+    const LipSync snapped = schedule_lipsync(s, params);
+    INFO("jaw at 0.60 / 0.93 s: " << snapped.jaw_open.sample(0.60) << " / " << snapped.jaw_open.sample(0.93));
+    CHECK(closed_frames(snapped.jaw_open, 0.55, 0.64, 0.05f) >= 3);
+    CHECK(snapped.jaw_open.sample(0.93) > 0.3f);
+    CHECK(std::count_if(snapped.consonants.begin(), snapped.consonants.end(), [](const MouthEvent& e) { return e.shape == "PP"; }) == 2);
 }
 
 TEST_CASE("heard_in_silence: speech the alignment gave to silence takes the heard jaw, a closure stays shut", "[schedule]") {

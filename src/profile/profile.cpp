@@ -499,9 +499,10 @@ std::vector<KeySpec> make_schema() {
          "source's jaw (the signal's), outside the aligned lip closures: band-limited and coded recordings align "
          "words as a long silence between 30 ms phones (0 = the alignment alone)");
     lips("closure_snap_ms", &LipSyncParams::closure_snap_ms, "ms", 0, 200,
-         "transcript source: a lip closure the acoustic source hears within this of an aligned /p b m/ shuts the lips "
-         "over its own span too (the alignment's 10 ms frames and three-state phones place a short stop 20-40 ms off; "
-         "the closure's silence and burst place it); 0 = the alignment alone");
+         "transcript source: each aligned /p b m/ claims the nearest lip closure the acoustic source hears within this "
+         "of it (one to one) and shuts the lips over its span too (the alignment places a short stop 20-40 ms off, a "
+         "whole word 100-200 ms off where the models fit the voice badly; the closure's silence and burst place it); "
+         "0 = the alignment alone");
     lips("recognised_vowel_weight", &LipSyncParams::recognised_vowel_weight, "", 0, 1,
          "phonetic source: the jaw is the acoustic source's (its closures and consonants), and on frames of a recognised "
          "vowel where both it and the recognised phones' jaw are open, this share of the phones' vowel height (by the "

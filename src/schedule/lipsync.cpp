@@ -238,13 +238,16 @@ LipSync fuse_recognised_vowels(const SpeechAnalysis& analysis, const LipSyncPara
 // acoustic source. Forced alignment steps in 10 ms frames through three HMM states a phone, so a 30-50 ms
 // stop lands 20-40 ms off (eSpeak's slower voices: the /p/ of "opened" aligned at 0.37-0.41 s against
 // 0.40-0.44 s), while the acoustic source times a closure by its silence and burst but cannot always
-// tell its place. Where an acoustic lip closure lies within closure_snap_ms of an aligned bilabial, the
-// lips are shut over the acoustic closure's span as well (the jaw the lower of the two there), and the
-// two PP events become one. Acoustic closures away from aligned bilabials are ignored: the transcript
-// says what was said. closure_snap_ms 30 by default: with heard_in_silence (below) and the diphthongs'
-// one height, r and chatter have room to spare, and four of five cross-validation folds of the dev
-// corpus and the generated English set (174 files) chose 30 ms (docs/scheduler.md "Beyond the dev
-// corpus"); before them it cost r 0.730 -> 0.727 and the folds chose 0.
+// tell its place. Each aligned bilabial claims the nearest acoustic lip closure within closure_snap_ms of
+// it (one to one; the gap between the two spans), and the lips are shut over the acoustic closure's span
+// as well (the jaw the lower of the two there); overlapping PP events become one. Acoustic closures no
+// aligned bilabial claims are ignored: the transcript says what was said. closure_snap_ms 150 by
+// default: on voices and copies the models fit badly the alignment puts a whole word 100-200 ms off
+// (eSpeak's "On Monday": its /m/ aligned at 0.38-0.43 s against 0.17-0.26 s), and the one-to-one claim
+// keeps a wide snap from also shutting the lingual closures beside a bilabial (all the closures within
+// the snap: chatter 0.021 -> 0.031 on dev + generated at 150 ms); four of five cross-validation folds of
+// the dev corpus and the generated English set (174 files) chose 150 from 0 / 30 / 60 / 100 / 150
+// (docs/scheduler.md "Beyond the dev corpus").
 // Where the alignment says silence but the acoustic source hears speech, heard_in_silence of the heard
 // jaw is the floor: band-limited and coded copies (telephone, mp3, vorbis) align whole words as a long
 // silence between 30 ms phones (the /r k/ of "four clubs" on a telephone copy: R 30 ms, SIL 450 ms,
@@ -280,13 +283,31 @@ LipSync snap_aligned_closures(const SpeechAnalysis& analysis, const LipSyncParam
     std::vector<std::pair<double, double>> bilabials;  // aligned /p b m/ spans, in time order
     for (const TimedPhone& p : analysis.phones)
         if (is_bilabial_phone(p.phone)) bilabials.emplace_back(p.start_s, p.end_s);
+    std::vector<const MouthEvent*> heard_closures;  // the acoustic lip closures, in time order
+    for (const MouthEvent& e : heard.consonants)
+        if (e.shape == "PP") heard_closures.push_back(&e);
+    // One to one: each aligned bilabial claims the nearest unclaimed acoustic closure within the snap
+    // (gap between the spans, 0 when they overlap), so a wide snap finds a stop the alignment put
+    // 50-150 ms off (eSpeak voices, coded copies) without also shutting the lips on the lingual
+    // closures beside it.
+    const auto gap = [](const MouthEvent& e, const std::pair<double, double>& b) {
+        return std::max({0.0, b.first - e.release_s, e.start_s - b.second});
+    };
+    std::vector<bool> claimed(heard_closures.size(), false);
+    std::size_t first = 0;
     const Contour& grid = out.jaw_open;
-    std::size_t b = 0;
-    for (const MouthEvent& e : heard.consonants) {
-        if (e.shape != "PP") continue;
-        while (b < bilabials.size() && bilabials[b].second + snap < e.peak_s) ++b;
-        if (b == bilabials.size()) break;
-        if (bilabials[b].first - snap > e.release_s) continue;
+    for (const auto& b : bilabials) {
+        while (first < heard_closures.size() && heard_closures[first]->release_s + snap < b.first) ++first;
+        std::size_t best = heard_closures.size();
+        double best_gap = snap;
+        for (std::size_t k = first; k < heard_closures.size() && heard_closures[k]->start_s - snap <= b.second; ++k) {
+            if (claimed[k]) continue;
+            const double g = gap(*heard_closures[k], b);
+            if (g <= best_gap && (best == heard_closures.size() || g < best_gap)) best = k, best_gap = g;
+        }
+        if (best == heard_closures.size()) continue;
+        claimed[best] = true;
+        const MouthEvent& e = *heard_closures[best];
         for (std::size_t i = first_frame_from(grid, e.start_s); i < jaw.size() && grid.time_at(i) <= e.end_s; ++i)
             jaw[i] = std::min(jaw[i], heard.jaw_open.values[i]);
         // One PP event over both closures where they overlap, else the acoustic one beside it.

@@ -177,6 +177,8 @@ struct Vowel {
     double prominence_score = 0.0;       // accent score of the combined promoter (deviations; level 3 above level3_k; 0 with the paper preset)
     std::optional<double> f1_hz;         // first formant at the peak (LPC), empty when not measurable
     std::optional<double> f2_hz;         // second formant at the peak (LPC)
+    std::optional<double> onset_f2_hz;   // second formant at the onset (median of onset - 10 ms, onset, onset + 10 ms):
+                                         // with f2_hz, the transition out of the consonant before (lip sync's place cue)
     int tone_unit = 0;                   // index into SpeechAnalysis::tone_units
     int locution_group = 0;              // index of the locution group (section 2.2, Table 1)
     Contour f0_contour;                  // 10 ms F0 in Hz over the vowel, 0 where unvoiced

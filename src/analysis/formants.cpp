@@ -7,7 +7,10 @@
 //    the companion matrix's eigenvalues as the fallback), frequency arg(z) rate / 2 pi and bandwidth
 //    -ln|z| rate / pi; resonances wider than max_bandwidth_hz or below min_f1_hz are dropped; F1, F2 =
 //    the two lowest left;
-//  - the vowel's F1/F2 is the median over the frames that gave both (empty when none did).
+//  - the vowel's F1/F2 is the median over the frames that gave both (empty when none did);
+//  - for the acoustic lip sync's place of a nasal murmur (docs/scheduler.md "Lip sync"), F2 at the
+//    onset too: the median of three frames at onset - 10 ms, onset and onset + 10 ms (only for a vowel
+//    whose F1/F2 were measured).
 // vowel_class maps F1/F2 to five mouth shapes with the boundaries documented in docs/analysis.md.
 #include <algorithm>
 #include <cmath>
@@ -235,6 +238,15 @@ void measure_formants(std::span<Vowel> vowels, const std::vector<float>& x, doub
         if (f1s.empty()) continue;
         v.f1_hz = median_of(f1s);
         v.f2_hz = median_of(f2s);
+        // The onset's F2, not clamped into the vowel: the frames where the second formant is still moving
+        // from the consonant's place (its locus) towards the vowel's.
+        f2s.clear();
+        for (double dt : {-0.01, 0.0, 0.01}) {
+            double f1 = 0.0, f2 = 0.0;
+            if (frame_formants(x, rate, static_cast<std::ptrdiff_t>(std::llround((v.onset_s + dt) * rate)), p, window, f1, f2))
+                f2s.push_back(f2);
+        }
+        if (!f2s.empty()) v.onset_f2_hz = median_of(f2s);
     }
 }
 

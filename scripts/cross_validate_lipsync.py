@@ -67,6 +67,11 @@ GRIDS = {
         'lipsync.vowel_range_quantile': [0.0, 0.1, 0.2],
         'lipsync.vowel_range_prior': [0.0, 8.0],
     },
+    # Formant transitions (locus): a murmur read as /n/ is /m/ when the next vowel's F2 rises at least
+    # this many Hz from its onset to its middle (0 = off; docs/scheduler.md "Beyond the dev corpus").
+    'locus': {
+        'lipsync.labial_f2_rise_hz': [0.0, 100.0, 150.0, 200.0, 300.0],
+    },
     # The phone sources' own smoothing of their jaw targets (issue 13, phonetic and transcript).
     'phones': {
         'lipsync.phone_smoothing_ms': [4.0, 8.0, 12.0, 16.0, 20.0, 25.0],

@@ -165,6 +165,37 @@ TEST_CASE("frication and an alveolar murmur bring the teeth together without shu
     }
 }
 
+TEST_CASE("a murmur read as /n/ shuts the lips when the next vowel's F2 rises out of the labial locus", "[schedule][lipsync]") {
+    // /ana/'s murmur keeps its 2-3 kHz band, so the band cue reads /n/ (lips apart). Leaving the lips,
+    // F2 starts low and rises to the vowel's own; leaving the tongue it starts near the vowel's here
+    // (F2 1250 Hz, close to the alveolar locus' side). The analysis measures F2 at the vowel's onset;
+    // the same murmur with the onset's F2 set 300 Hz under the middle's is /m/.
+    const std::vector<float> alveolar = resonated(pulses(0.09), {{250.0, 100.0}, {2200.0, 200.0}});
+    SpeechAnalysis s = analyse(vcv(alveolar, -6.0));
+    REQUIRE(s.vowels.size() == 2);
+    const Vowel& after = s.vowels[1];
+    REQUIRE(after.f2_hz);
+    REQUIRE(after.onset_f2_hz);
+    // The synthetic vowel is steady; its onset's frames reach into the murmur's 2.2 kHz resonance, so
+    // the measured onset F2 lies above the middle's: no rise, and the band cue's /n/ stands.
+    CHECK(*after.onset_f2_hz > *after.f2_hz);
+    auto shut = [](const SpeechAnalysis& a, const LipSyncParams& p) {
+        const LipSync lips = schedule_lipsync(a, p);
+        return closed_frames(lips.jaw_open, 0.55, 0.64, 0.05f) >= 2 &&
+               std::any_of(lips.consonants.begin(), lips.consonants.end(),
+                           [](const MouthEvent& e) { return e.shape == "PP" && e.release_s > 0.56 && e.peak_s < 0.64; });
+    };
+    CHECK_FALSE(shut(s, LipSyncParams{}));
+    s.vowels[1].onset_f2_hz = *s.vowels[1].f2_hz - 300.0;
+    CHECK(shut(s, LipSyncParams{}));
+    LipSyncParams off;
+    off.labial_f2_rise_hz = 0.0;  // the cue off: the band cue alone, lips apart
+    CHECK_FALSE(shut(s, off));
+    LipSyncParams strict;
+    strict.labial_f2_rise_hz = 400.0;  // a 300 Hz rise is not enough at 400
+    CHECK_FALSE(shut(s, strict));
+}
+
 TEST_CASE("an open vowel opens the jaw wider than a close one at the same loudness", "[schedule]") {
     Audio a;
     a.sample_rate_hz = kSynthRate;
@@ -1028,14 +1059,15 @@ TEST_CASE("lip sync on the dev corpus: regression pins of lipsync_score.py", "[s
     WARN("lipsync_score.py (dev corpus): " << line);
     const double regression_pin_closure = 0.83, regression_pin_open_in_closure = 0.12, regression_pin_chatter = 0.10,
                  regression_pin_r = 0.68, regression_pin_vowel_open = 0.29;
-    // Measured with the defaults chosen by scripts/cross_validate_lipsync.py (grid `acoustic`; before:
+    // Measured with the defaults chosen by scripts/cross_validate_lipsync.py (grid `locus`; before it
+    // 0.852, 0.113, 0.084, 0.701, 0.301 with grid `acoustic`; before that:
     // 0.852, 0.124, 0.123, 0.682, 0.268 (grid `speaker`), 0.815, 0.124, 0.120, 0.662, 0.235 and 0.815,
     // 0.123, 0.125, 0.656, 0.208; the paper's amplitude jaw: 0.148, 0.595, 0.003, 0.516, 0.016).
     CHECK(s["closure"].get<double>() >= regression_pin_closure);                  // measured 0.852 (69 of 81)
-    CHECK(s["open_in_closure"].get<double>() <= regression_pin_open_in_closure);  // measured 0.113
+    CHECK(s["open_in_closure"].get<double>() <= regression_pin_open_in_closure);  // measured 0.112
     CHECK(s["chatter"].get<double>() <= regression_pin_chatter);                  // measured 0.084
-    CHECK(s["r"].get<double>() >= regression_pin_r);                              // measured 0.698
-    CHECK(s["vowel_open"].get<double>() >= regression_pin_vowel_open);            // measured 0.301
+    CHECK(s["r"].get<double>() >= regression_pin_r);                              // measured 0.695
+    CHECK(s["vowel_open"].get<double>() >= regression_pin_vowel_open);            // measured 0.305
 }
 
 TEST_CASE("noise and a hum without speech keep the mouth shut", "[schedule]") {

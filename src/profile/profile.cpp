@@ -457,6 +457,9 @@ std::vector<KeySpec> make_schema() {
          "a consonant whose balance of low band (60-400 Hz) over first-formant band is this far above the nearby vowel's is a nasal murmur or voice bar");
     lips("labial_upper_db", &LipSyncParams::labial_upper_db, "dB", -40, 20,
          "a murmur whose 2-3 kHz band is at most this over its first-formant band is bilabial (lips shut), else alveolar");
+    lips("labial_f2_rise_hz", &LipSyncParams::labial_f2_rise_hz, "Hz", 0, 2000,
+         "a murmur the 2-3 kHz band read as alveolar is bilabial (lips shut) when the next vowel's second formant rises "
+         "at least this from its onset to its middle (the transition out of the lips' low locus; 0 = off; acoustic)");
     lips("fricative_db", &LipSyncParams::fricative_db, "dB", -30, 40,
          "a consonant whose high band (above 2.5 kHz) is at least this over its first-formant band is a fricative");
     lips("lingual_burst_db", &LipSyncParams::lingual_burst_db, "dB", -40, 40,

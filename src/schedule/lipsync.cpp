@@ -10,7 +10,8 @@
 //      first-formant band has gone is a consonant, and its spectrum says which kind: high band =
 //      frication (teeth near together), a balance moved to the low band against the nearby vowel's =
 //      a murmur (nasal or voice bar) whose 2-3 kHz band tells bilabial /m/ (lips shut) from alveolar
-//      /n/ (lips apart);
+//      /n/ (lips apart), and a murmur read as /n/ is /m/ after all when the next vowel's F2 rises out of
+//      the lips' low locus (formant transitions: its onset's F2 labial_f2_rise_hz under its middle's);
 //   3. lip closures: held at least min_closure_ms, ending at the release (the lips close before a
 //      stop's burst, not around it), approached from close_ms before (anticipation) and opened within
 //      release_ms after. The jaw closes with the lips even when the murmur is loud; the PP shape presses
@@ -397,6 +398,34 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
             // filled it and made every /m/ of the 10 and 20 dB SNR copies an /n/.
             const bool upper_in_noise = bands.upper_db.values[i] < upper_noise_db;
             kind[i] = upper <= params.labial_upper_db || upper_in_noise ? Frame::Closed : Frame::Alveolar;
+        }
+    }
+    // Formant transitions (locus): leaving a lip closure, F2 rises from the lips' low locus (~700-1000 Hz)
+    // to the vowel's own F2; leaving the tongue's, it starts near 1700-1800 Hz and falls to a back vowel or
+    // stays by a front one. So a murmur run the 2-3 kHz band read as /n/ is /m/ (lips shut) when the next
+    // vowel (onset within local_ms of the run's end) starts with its F2 at least labial_f2_rise_hz below its
+    // middle's. The band cue stays the first test: the transition is weaker evidence (AUC 0.72-0.76 for
+    // /p b m/ against /t d n k g/ on detected murmur and closure runs followed by a vowel, and many runs
+    // have none), so it only adds closures where the rise is large (docs/scheduler.md "Beyond the dev corpus").
+    // The run must be released into speech read as vowel within one RMS window (rms_window_s) of its end.
+    if (params.labial_f2_rise_hz > 0.0) {
+        const auto window = static_cast<std::size_t>(std::ceil(analysis.rms_window_s / jaw.step_s - 1e-9));
+        std::size_t v = 0;  // the first vowel whose peak lies after the run (runs come in time order)
+        for (std::size_t i = 0; i < n;) {
+            if (kind[i] != Frame::Alveolar) { ++i; continue; }
+            std::size_t j = i + 1;
+            while (j < n && kind[j] == Frame::Alveolar) ++j;
+            const double end = jaw.time_at(j);
+            bool into_vowel = false;
+            for (std::size_t k = j; k < std::min(n, j + window) && !into_vowel; ++k) into_vowel = kind[k] == Frame::Open && open[k] > 0.0f;
+            while (v < analysis.vowels.size() && analysis.vowels[v].peak_s <= end) ++v;
+            if (j - i >= 2 && into_vowel && v < analysis.vowels.size()) {
+                const Vowel& next = analysis.vowels[v];
+                if (next.onset_s - end <= params.local_ms / 1000.0 && next.f2_hz && next.onset_f2_hz &&
+                    *next.f2_hz - *next.onset_f2_hz >= params.labial_f2_rise_hz)
+                    for (std::size_t k = i; k < j; ++k) kind[k] = Frame::Closed;
+            }
+            i = j;
         }
     }
     // Silence inside speech no longer than local_ms is a stop closure too (a voiceless closure falls

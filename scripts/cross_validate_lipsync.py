@@ -70,7 +70,7 @@ GRIDS = {
     # Formant transitions (locus): a murmur read as /n/ is /m/ when the next vowel's F2 rises at least
     # this many Hz from its onset to its middle (0 = off; docs/scheduler.md "Beyond the dev corpus").
     'locus': {
-        'lipsync.labial_f2_rise_hz': [0.0, 100.0, 150.0, 200.0, 300.0],
+        'lipsync.labial_f2_rise_hz': [0.0, 25.0, 50.0, 100.0, 150.0, 200.0],
     },
     # The phone sources' own smoothing of their jaw targets (issue 13, phonetic and transcript).
     'phones': {

@@ -1063,11 +1063,11 @@ TEST_CASE("lip sync on the dev corpus: regression pins of lipsync_score.py", "[s
     // 0.852, 0.113, 0.084, 0.701, 0.301 with grid `acoustic`; before that:
     // 0.852, 0.124, 0.123, 0.682, 0.268 (grid `speaker`), 0.815, 0.124, 0.120, 0.662, 0.235 and 0.815,
     // 0.123, 0.125, 0.656, 0.208; the paper's amplitude jaw: 0.148, 0.595, 0.003, 0.516, 0.016).
-    CHECK(s["closure"].get<double>() >= regression_pin_closure);                  // measured 0.852 (69 of 81)
-    CHECK(s["open_in_closure"].get<double>() <= regression_pin_open_in_closure);  // measured 0.112
-    CHECK(s["chatter"].get<double>() <= regression_pin_chatter);                  // measured 0.084
-    CHECK(s["r"].get<double>() >= regression_pin_r);                              // measured 0.695
-    CHECK(s["vowel_open"].get<double>() >= regression_pin_vowel_open);            // measured 0.305
+    CHECK(s["closure"].get<double>() >= regression_pin_closure);                  // measured 0.864 (70 of 81)
+    CHECK(s["open_in_closure"].get<double>() <= regression_pin_open_in_closure);  // measured 0.109
+    CHECK(s["chatter"].get<double>() <= regression_pin_chatter);                  // measured 0.090
+    CHECK(s["r"].get<double>() >= regression_pin_r);                              // measured 0.689
+    CHECK(s["vowel_open"].get<double>() >= regression_pin_vowel_open);            // measured 0.307
 }
 
 TEST_CASE("noise and a hum without speech keep the mouth shut", "[schedule]") {

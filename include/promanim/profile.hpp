@@ -239,7 +239,7 @@ struct LipSyncParams {
     double murmur_db = 8.0;           // low-over-mid balance this far above the nearby vowel's: a nasal murmur or voice bar; [0, 40] dB
     double labial_upper_db = -12.0;   // a murmur whose 2-3 kHz band is at most this over the first-formant band
                                       // is bilabial (/m/, /b/: lips shut), else alveolar (/n/); [-40, 20] dB
-    double labial_f2_rise_hz = 100.0; // a murmur read as alveolar is bilabial after all when the next vowel's F2 rises at
+    double labial_f2_rise_hz = 25.0;  // a murmur read as alveolar is bilabial after all when the next vowel's F2 rises at
                                       // least this from its onset to its middle (out of the low labial locus); [0, 2000] Hz, 0 = off
     double fricative_db = 0.0;        // high band over the first-formant band at or above this: frication; [-30, 40] dB
     double lingual_burst_db = -5.0;   // a closure released into a burst whose high band is at least this over its energy

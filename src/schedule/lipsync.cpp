@@ -406,7 +406,8 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
     // vowel (onset within local_ms of the run's end) starts with its F2 at least labial_f2_rise_hz below its
     // middle's. The band cue stays the first test: the transition is weaker evidence (AUC 0.72-0.76 for
     // /p b m/ against /t d n k g/ on detected murmur and closure runs followed by a vowel, and many runs
-    // have none), so it only adds closures where the rise is large (docs/scheduler.md "Beyond the dev corpus").
+    // have none), so it only adds closures; the threshold is small (25 Hz: the sign of the transition with a
+    // small margin), as the cross-validation chose (docs/scheduler.md "Beyond the dev corpus").
     // The run must be released into speech read as vowel within one RMS window (rms_window_s) of its end.
     if (params.labial_f2_rise_hz > 0.0) {
         const auto window = static_cast<std::size_t>(std::ceil(analysis.rms_window_s / jaw.step_s - 1e-9));

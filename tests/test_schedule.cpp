@@ -409,7 +409,7 @@ TEST_CASE("closure_snap_ms: an aligned /m/ placed early takes the heard closure'
     aligned(0.52, 0.58);
     LipSyncParams params;
     params.source = LipSyncSource::Transcript;
-    CHECK(params.closure_snap_ms == 150.0);  // the default (docs/scheduler.md "Beyond the dev corpus")
+    CHECK(params.closure_snap_ms == 30.0);  // the default (docs/scheduler.md "Beyond the dev corpus")
     params.closure_snap_ms = 0.0;
     const LipSync alone = schedule_lipsync(s, params);
     params.closure_snap_ms = 30.0;

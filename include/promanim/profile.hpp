@@ -273,7 +273,7 @@ struct LipSyncParams {
                                    // second element's that the jaw moves (offglides undershoot); [0, 1]
     double heard_in_silence = 1.0;  // transcript source: on aligned silence, the jaw is at least this share of
                                     // the acoustic source's (speech aligned as silence); [0, 1], 0 = off
-    double closure_snap_ms = 150.0; // transcript source: an acoustic lip closure within this of an aligned /p b m/
+    double closure_snap_ms = 30.0;  // transcript source: an acoustic lip closure within this of an aligned /p b m/
                                    // shuts the lips over its span too; [0, 200] ms, 0 = off (30 raises closure)
     double recognised_vowel_weight = 0.5;  // phonetic source: share of the recognised vowel's height in the jaw over
                                            // the acoustic one, on frames both hold open; [0, 1]

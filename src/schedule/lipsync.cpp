@@ -242,13 +242,14 @@ LipSync fuse_recognised_vowels(const SpeechAnalysis& analysis, const LipSyncPara
 // tell its place. Each aligned bilabial claims the nearest acoustic lip closure within closure_snap_ms of
 // it (one to one; the gap between the two spans), and the lips are shut over the acoustic closure's span
 // as well (the jaw the lower of the two there); overlapping PP events become one. Acoustic closures no
-// aligned bilabial claims are ignored: the transcript says what was said. closure_snap_ms 150 by
-// default: on voices and copies the models fit badly the alignment puts a whole word 100-200 ms off
-// (eSpeak's "On Monday": its /m/ aligned at 0.38-0.43 s against 0.17-0.26 s), and the one-to-one claim
-// keeps a wide snap from also shutting the lingual closures beside a bilabial (all the closures within
-// the snap: chatter 0.021 -> 0.031 on dev + generated at 150 ms); four of five cross-validation folds of
-// the dev corpus and the generated English set (174 files) chose 150 from 0 / 30 / 60 / 100 / 150
-// (docs/scheduler.md "Beyond the dev corpus").
+// aligned bilabial claims are ignored: the transcript says what was said. The one-to-one claim keeps a
+// wide snap from also shutting the lingual closures beside a bilabial (every closure within 150 ms of
+// any aligned bilabial: chatter 0.021 -> 0.031 on dev + generated), which a 150 ms snap needs to reach a
+// word the alignment put 100-200 ms off where the models fit the voice badly (eSpeak's "On Monday": its
+// /m/ aligned at 0.38-0.43 s against 0.17-0.26 s). closure_snap_ms stays 30 by default: with the acoustic
+// source's formant-transition cue (labial_f2_rise_hz) four of five cross-validation folds of the dev
+// corpus and the generated English set (174 files) chose 30 from 0 / 30 / 60 / 100 / 150 (r binds: 0.752
+// against 0.751 at 150 ms; closure 0.964 against 0.973; docs/scheduler.md "Beyond the dev corpus").
 // Where the alignment says silence but the acoustic source hears speech, heard_in_silence of the heard
 // jaw is the floor: band-limited and coded copies (telephone, mp3, vorbis) align whole words as a long
 // silence between 30 ms phones (the /r k/ of "four clubs" on a telephone copy: R 30 ms, SIL 450 ms,

@@ -531,6 +531,24 @@ TEST_CASE("formants by LPC and the five vowel classes", "[analysis]") {
     CHECK(std::string(vowel_class(Vowel{})) == "");
 }
 
+TEST_CASE("the onset's F2 is measured only when asked for, and nothing else moves", "[analysis]") {
+    // The lip sync's formant-transition cue reads onset_f2_hz; a tags-only analyze does not measure it
+    // (three LPC frames a vowel, ~20 % of its CPU on 60 min: docs/performance.md).
+    std::vector<float> x(static_cast<std::size_t>(0.3 * kRate), 0.0f);
+    const auto v = formant_vowel(750, 1250, 120.0, 0.25);
+    x.insert(x.end(), v.begin(), v.end());
+    x.resize(x.size() + static_cast<std::size_t>(0.3 * kRate), 0.0f);
+    AnalysisParams with, without;
+    without.formants.onset_f2 = false;
+    const SpeechAnalysis a = analyse_speech(make_audio(x), with), b = analyse_speech(make_audio(x), without);
+    REQUIRE(a.vowels.size() == 1);
+    REQUIRE(b.vowels.size() == 1);
+    CHECK(a.vowels[0].onset_f2_hz);
+    CHECK_FALSE(b.vowels[0].onset_f2_hz);
+    CHECK(a.vowels[0].f2_hz == b.vowels[0].f2_hz);
+    CHECK(export_tags(a, TagFormat::Json, "x.wav") == export_tags(b, TagFormat::Json, "x.wav"));
+}
+
 TEST_CASE("combined promoter: a louder, longer, higher vowel gets level 3 and the paper preset still counts", "[analysis]") {
     std::vector<Vowel> vs;
     for (int i = 0; i < 9; ++i) {

@@ -240,6 +240,7 @@ void measure_formants(std::span<Vowel> vowels, const std::vector<float>& x, doub
         v.f2_hz = median_of(f2s);
         // The onset's F2, not clamped into the vowel: the frames where the second formant is still moving
         // from the consonant's place (its locus) towards the vowel's.
+        if (!p.onset_f2) continue;
         f2s.clear();
         for (double dt : {-0.01, 0.0, 0.01}) {
             double f1 = 0.0, f2 = 0.0;

@@ -70,6 +70,8 @@ int analyze(const AnalyzeOptions& o) {
     if (phones) find_phone_models();
     const unsigned threads = resolve_threads(o.threads);
     const Audio audio = decode_audio(audio_path, profile.decode, threads);
+    // The onsets' F2 is read by the lip sync alone, which only Rhubarb's cues need here.
+    profile.analysis.formants.onset_f2 = rhubarb && profile.lipsync.labial_f2_rise_hz > 0.0;
     SpeechAnalysis analysis = analyse_speech(audio, profile.analysis, threads);
     std::vector<std::string> phone_warnings;
     // The tags carry the phones (docs/analysis.md), so they are found whether or not Rhubarb's cues are asked for.

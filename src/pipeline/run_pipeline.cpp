@@ -260,12 +260,16 @@ RunReport run_pipeline(const RunRequest& request) {
     for (const std::string& w : audio.warnings) report.warnings.push_back(w);
     clock.lap("decode");
 
-    SpeechAnalysis analysis = analyse_speech(audio, profile.analysis, threads);
+    // The onsets' F2 is read by the lip sync alone (its formant-transition cue).
+    const bool lip_sync = profile.lipsync.enabled && driven(profile.controllers.jaw);
+    AnalysisParams analysis_params = profile.analysis;
+    analysis_params.formants.onset_f2 = lip_sync && profile.lipsync.labial_f2_rise_hz > 0.0;
+    SpeechAnalysis analysis = analyse_speech(audio, analysis_params, threads);
     report.vowels = analysis.vowels.size();
     for (const std::string& w : analysis.warnings) report.warnings.push_back(w);
     clock.lap("analyse");
 
-    if (profile.lipsync.enabled && driven(profile.controllers.jaw)) {
+    if (lip_sync) {
         analysis.phones = timed_phones(audio, analysis, profile.lipsync, transcript,
                                        {threads, request.verbose}, report.warnings);
         clock.lap("phones");

@@ -458,8 +458,9 @@ TEST_CASE("Phone lip sync on the dev corpus: regression pins of lipsync_score.py
         double closure, open_in_closure, chatter, r, vowel_open;
     };
     // Measured: transcript 0.988 / 0.033 / 0.016 / 0.793 / 0.458 (one-to-one closure claims, closure_snap_ms 30;
-    // at 150 ms 1.000 / 0.026 / 0.019 / 0.792 / 0.447); phonetic 0.864 / 0.113 / 0.093 / 0.693 / 0.341 (the
-    // formant-transition cue labial_f2_rise_hz 25; without it 0.852 / 0.117 / 0.087 / 0.705 / 0.335)
+    // at 150 ms 1.000 / 0.026 / 0.019 / 0.792 / 0.447); phonetic 0.864 / 0.115 / 0.095 / 0.685 / 0.357 (the
+    // formant-transition cue labial_f2_rise_hz 25 and recognised_vowel_weight 0.75; at 0.5 0.864 / 0.113 /
+    // 0.093 / 0.693 / 0.341; without the cue 0.852 / 0.117 / 0.087 / 0.705 / 0.335)
     // (issue 13's fifth round: diphthong_glide 0, heard_in_silence 1, closure_snap_ms 30; before it
     // 0.951 / 0.053 / 0.014 / 0.776 / 0.433 and 0.852 / 0.115 / 0.090 / 0.698 / 0.326; the recogniser's own phones: 0.580 / 0.197 / 0.065 / 0.617 / 0.352; before the transcript's rule
     // set: 0.951 / 0.052 / 0.008 / 0.716 / 0.425 and 0.556 / 0.206 / 0.063 / 0.579 / 0.315).

@@ -386,8 +386,9 @@ TEST_CASE("the phonetic source keeps the acoustic closures and mixes in the reco
     const float heard = acoustic.jaw_open.sample(0.42), recognised = mixed.jaw_open.sample(0.42);
     INFO("mid-vowel jaw: acoustic " << heard << ", phonetic " << recognised);
     CHECK(heard > 0.8f);
-    // Half way (recognised_vowel_weight 0.5) between the heard /a/ and an /iy/ (close_vowel_open).
-    CHECK(recognised == Approx(0.5 * (heard + phonetic.close_vowel_open)).margin(0.05));
+    // Three quarters of the way (recognised_vowel_weight 0.75) from the heard /a/ to an /iy/ (close_vowel_open).
+    CHECK(phonetic.recognised_vowel_weight == 0.75);
+    CHECK(recognised == Approx(0.25 * heard + 0.75 * phonetic.close_vowel_open).margin(0.05));
     CHECK(std::any_of(mixed.vowel_visemes.begin(), mixed.vowel_visemes.end(),
                       [](const MouthEvent& e) { return e.shape == "I" && e.peak_s > 0.3 && e.release_s < 0.55; }));
     // Weight 0: the acoustic jaw exactly; weight 1: the recognised height.

@@ -275,7 +275,7 @@ struct LipSyncParams {
                                     // the acoustic source's (speech aligned as silence); [0, 1], 0 = off
     double closure_snap_ms = 30.0;  // transcript source: an acoustic lip closure within this of an aligned /p b m/
                                    // shuts the lips over its span too; [0, 200] ms, 0 = off (30 raises closure)
-    double recognised_vowel_weight = 0.5;  // phonetic source: share of the recognised vowel's height in the jaw over
+    double recognised_vowel_weight = 0.75; // phonetic source: share of the recognised vowel's height in the jaw over
                                            // the acoustic one, on frames both hold open; [0, 1]
     // Transcript source: checks that the transcript is the recording's text, so another text falls back to
     // the phonetic source with a warning instead of moving the mouth to words that were not spoken.

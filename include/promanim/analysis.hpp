@@ -257,8 +257,9 @@ struct FormantParams {
     double min_f1_hz = 180.0;      // resonances below are the voice source, not F1; [50, 400] Hz
     int analysis_rate_hz = 8000;   // the signal is decimated to about this rate first; [6000, 16000] Hz
     // Not a profile key: whether each vowel's onset_f2_hz is measured (three more LPC frames a vowel,
-    // ~20 % of `analyze`'s CPU on 60 min). Only the lip sync reads it (lipsync.labial_f2_rise_hz), so the
-    // commands turn it off when they schedule no lip sync (analyze without --format rhubarb).
+    // ~20 % of `analyze`'s CPU on 60 min). Only the lip sync reads it (needs_onset_f2 in
+    // promanim/schedule.hpp), so the commands turn it off when they schedule no lip sync (analyze
+    // without --format rhubarb).
     bool onset_f2 = true;
 };
 

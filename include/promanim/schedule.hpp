@@ -102,6 +102,9 @@ struct Schedule {
 // with a zero-phase Gaussian (the paper's curve filter), fully closed in silence; with the acoustic
 // source also vowel height from F1 and the lips shut on closures (docs/scheduler.md "Lip sync").
 LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& params);
+// Whether schedule_lipsync reads the vowels' onset_f2_hz (the formant-transition place cue): what the
+// commands set FormantParams::onset_f2 from when they schedule a lip sync.
+bool needs_onset_f2(const LipSyncParams& params);
 // The phonetic and transcript sources' lip sync, from analysis.phones (src/schedule/lipsync_phones.cpp).
 LipSync schedule_lipsync_phones(const SpeechAnalysis& analysis, const LipSyncParams& params);
 // One Rhubarb Lip Sync mouth cue: shape A-H or X (src/schedule/rhubarb.cpp lists them) over [start, end).

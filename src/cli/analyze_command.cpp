@@ -71,7 +71,7 @@ int analyze(const AnalyzeOptions& o) {
     const unsigned threads = resolve_threads(o.threads);
     const Audio audio = decode_audio(audio_path, profile.decode, threads);
     // The onsets' F2 is read by the lip sync alone, which only Rhubarb's cues need here.
-    profile.analysis.formants.onset_f2 = rhubarb && profile.lipsync.labial_f2_rise_hz > 0.0;
+    profile.analysis.formants.onset_f2 = rhubarb && needs_onset_f2(profile.lipsync);
     SpeechAnalysis analysis = analyse_speech(audio, profile.analysis, threads);
     std::vector<std::string> phone_warnings;
     // The tags carry the phones (docs/analysis.md), so they are found whether or not Rhubarb's cues are asked for.

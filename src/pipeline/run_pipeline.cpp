@@ -263,7 +263,7 @@ RunReport run_pipeline(const RunRequest& request) {
     // The onsets' F2 is read by the lip sync alone (its formant-transition cue).
     const bool lip_sync = profile.lipsync.enabled && driven(profile.controllers.jaw);
     AnalysisParams analysis_params = profile.analysis;
-    analysis_params.formants.onset_f2 = lip_sync && profile.lipsync.labial_f2_rise_hz > 0.0;
+    analysis_params.formants.onset_f2 = lip_sync && needs_onset_f2(profile.lipsync);
     SpeechAnalysis analysis = analyse_speech(audio, analysis_params, threads);
     report.vowels = analysis.vowels.size();
     for (const std::string& w : analysis.warnings) report.warnings.push_back(w);

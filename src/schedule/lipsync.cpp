@@ -301,11 +301,12 @@ LipSync snap_aligned_closures(const SpeechAnalysis& analysis, const LipSyncParam
     for (const auto& b : bilabials) {
         while (first < heard_closures.size() && heard_closures[first]->release_s + snap < b.first) ++first;
         std::size_t best = heard_closures.size();
-        double best_gap = snap;
+        double best_gap = 0.0;
         for (std::size_t k = first; k < heard_closures.size() && heard_closures[k]->start_s - snap <= b.second; ++k) {
             if (claimed[k]) continue;
             const double g = gap(*heard_closures[k], b);
-            if (g <= best_gap && (best == heard_closures.size() || g < best_gap)) best = k, best_gap = g;
+            // Within the snap; among those, strictly nearer than the one found (ties keep the earlier).
+            if (best == heard_closures.size() ? g <= snap : g < best_gap) best = k, best_gap = g;
         }
         if (best == heard_closures.size()) continue;
         claimed[best] = true;
@@ -330,6 +331,8 @@ LipSync snap_aligned_closures(const SpeechAnalysis& analysis, const LipSyncParam
     return out;
 }
 }  // namespace
+
+bool needs_onset_f2(const LipSyncParams& params) { return params.labial_f2_rise_hz > 0.0; }
 
 LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& params) {
     if (params.source == LipSyncSource::Transcript) return snap_aligned_closures(analysis, params);
@@ -431,8 +434,10 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
     // have none), so it only adds closures; the threshold is small (25 Hz: the sign of the transition with a
     // small margin), as the cross-validation chose (docs/scheduler.md "Beyond the dev corpus").
     // The run must be released into speech read as vowel within one RMS window (rms_window_s) of its end.
-    if (params.labial_f2_rise_hz > 0.0) {
-        const auto window = static_cast<std::size_t>(std::ceil(analysis.rms_window_s / jaw.step_s - 1e-9));
+    // Frames whose RMS window (rms_window_s) can reach a given time: the locus rule's release into a vowel
+    // and the burst search inside a closure run below.
+    const auto rms_window = static_cast<std::size_t>(std::ceil(analysis.rms_window_s / jaw.step_s - 1e-9));
+    if (needs_onset_f2(params)) {
         std::size_t v = 0;  // the first vowel whose peak lies after the run (runs come in time order)
         for (std::size_t i = 0; i < n;) {
             if (kind[i] != Frame::Alveolar) { ++i; continue; }
@@ -440,7 +445,7 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
             while (j < n && kind[j] == Frame::Alveolar) ++j;
             const double end = jaw.time_at(j);
             bool into_vowel = false;
-            for (std::size_t k = j; k < std::min(n, j + window) && !into_vowel; ++k) into_vowel = kind[k] == Frame::Open && open[k] > 0.0f;
+            for (std::size_t k = j; k < std::min(n, j + rms_window) && !into_vowel; ++k) into_vowel = kind[k] == Frame::Open && open[k] > 0.0f;
             while (v < analysis.vowels.size() && analysis.vowels[v].peak_s <= end) ++v;
             if (j - i >= 2 && into_vowel && v < analysis.vowels.size()) {
                 const Vowel& next = analysis.vowels[v];
@@ -514,8 +519,7 @@ LipSync schedule_lipsync(const SpeechAnalysis& analysis, const LipSyncParams& pa
         if (!lingual) {
             float quietest = level[i];
             for (std::size_t k = i; k < j; ++k) quietest = std::min(quietest, level[k]);
-            const auto window = static_cast<std::size_t>(std::ceil(analysis.rms_window_s / jaw.step_s - 1e-9));
-            for (std::size_t k = std::max(i + 1, j > window ? j - window : 0); k < j && !lingual; ++k)
+            for (std::size_t k = std::max(i + 1, j > rms_window ? j - rms_window : 0); k < j && !lingual; ++k)
                 lingual = level[k] >= quietest + params.noise_gate_db && bands.high_db.values[k] >= high_noise_db &&
                           burst_of(k) >= params.inside_burst_db;
         }
